@@ -1,0 +1,99 @@
+"""Point-sample distance queries between part meshes, robust on non-watertight CAD.
+
+Boolean operations fail on the open or self-intersecting meshes CAD exports
+produce, so proximity is measured with closest-point queries instead: dense
+surface samples of one part against the exact surface of the other (trimesh's
+BVH closest-point query), and inside/outside by embree ray parity where a mesh
+is watertight.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+import trimesh
+
+DEFAULT_SAMPLES = 6000
+
+
+@dataclass(frozen=True)
+class PairProximity:
+    """Minimum surface distance and deepest penetration between two parts (metres)."""
+
+    distance: float
+    penetration: float
+
+
+def surface_points(mesh: trimesh.Trimesh, count: int = DEFAULT_SAMPLES, seed: int = 0) -> np.ndarray:
+    """Vertices plus area-uniform samples: vertices catch sharp features, samples fill faces."""
+    rng = np.random.default_rng(seed)
+    samples, _ = trimesh.sample.sample_surface(mesh, count, seed=int(rng.integers(1 << 31)))
+    return np.vstack([mesh.vertices, samples])
+
+
+@lru_cache(maxsize=256)
+def _query(mesh_id: int, mesh: trimesh.Trimesh) -> trimesh.proximity.ProximityQuery:
+    return trimesh.proximity.ProximityQuery(mesh)
+
+
+def closest_distance(mesh: trimesh.Trimesh, points: np.ndarray) -> np.ndarray:
+    """Unsigned distance from each point to the surface of ``mesh``."""
+    if len(points) == 0:
+        return np.zeros(0)
+    _, dist, _ = trimesh.proximity.closest_point(mesh, points)
+    return np.asarray(dist, dtype=float)
+
+
+def inside(mesh: trimesh.Trimesh, points: np.ndarray) -> np.ndarray:
+    """Boolean mask of points strictly inside a closed mesh (all False for open meshes)."""
+    if len(points) == 0 or not mesh.is_watertight:
+        return np.zeros(len(points), dtype=bool)
+    return np.asarray(mesh.contains(points), dtype=bool)
+
+
+def within_box(points: np.ndarray, bounds: np.ndarray, margin: float) -> np.ndarray:
+    return np.all((points >= bounds[0] - margin) & (points <= bounds[1] + margin), axis=1)
+
+
+def boxes_apart(a: np.ndarray, b: np.ndarray) -> float:
+    """Gap between two axis-aligned boxes (0 when they overlap)."""
+    gap = np.maximum(0.0, np.maximum(a[0] - b[1], b[0] - a[1]))
+    return float(np.linalg.norm(gap))
+
+
+def _one_way(a_points: np.ndarray, b: trimesh.Trimesh, margin: float) -> tuple[float, float]:
+    near = a_points[within_box(a_points, b.bounds, margin)]
+    if len(near) == 0:
+        return np.inf, 0.0
+    dist = closest_distance(b, near)
+    inner = inside(b, near)
+    depth = float(dist[inner].max()) if inner.any() else 0.0
+    min_dist = 0.0 if inner.any() else float(dist.min())
+    return min_dist, depth
+
+
+def pair_proximity(
+    a: trimesh.Trimesh,
+    b: trimesh.Trimesh,
+    margin: float,
+    a_points: np.ndarray | None = None,
+    b_points: np.ndarray | None = None,
+) -> PairProximity:
+    """Distance and penetration of two meshes; pairs farther apart than ``margin`` read as inf.
+
+    Only samples inside the other part's box (grown by ``margin``) are queried,
+    which keeps the cost proportional to the region where the parts meet.
+    """
+    gap = boxes_apart(a.bounds, b.bounds)
+    if gap > margin:
+        return PairProximity(gap, 0.0)
+    a_points = surface_points(a) if a_points is None else a_points
+    b_points = surface_points(b) if b_points is None else b_points
+    d_ab, p_ab = _one_way(a_points, b, margin)
+    d_ba, p_ba = _one_way(b_points, a, margin)
+    distance = min(d_ab, d_ba)
+    if not np.isfinite(distance):
+        distance = max(gap, margin * 1.0001)
+    return PairProximity(float(distance), max(p_ab, p_ba))

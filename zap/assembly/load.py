@@ -1,0 +1,250 @@
+"""Read an assembly folder: one mesh per part, optional ``assembly.json`` and ASAP ``config.json``.
+
+The loader's promise: either an :class:`Assembly` in metres with z up, every
+part in its assembled pose, or a :class:`~zap.errors.ZapError` whose one line
+names the file and the fix.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import trimesh
+from scipy.spatial.transform import Rotation
+
+from zap.assembly.model import Assembly, LoadNote, Part
+from zap.errors import ZapError
+
+MESH_EXTENSIONS = (".obj", ".stl", ".ply", ".off", ".glb")
+#: Files in an assembly folder that are not meshes and are fine to find there.
+KNOWN_SIDE_FILES = {"assembly.json", "config.json", "license", "license.txt", "readme.md"}
+DEFAULT_MAX_MESH_MB = float(os.environ.get("ZAP_MAX_MESH_MB", "200"))
+
+UNIT_SCALE = {"m": 1.0, "cm": 0.01, "mm": 0.001, "in": 0.0254}
+UP_AXES = {"x": [1, 0, 0], "y": [0, 1, 0], "z": [0, 0, 1], "-x": [-1, 0, 0], "-y": [0, -1, 0],
+           "-z": [0, 0, -1]}
+
+
+def natural_key(text: str) -> tuple:
+    """Sort "2" before "10" so part tables read the way people number parts."""
+    return tuple(int(t) if t.isdigit() else t for t in re.split(r"(\d+)", text))
+
+
+def read_json(path: Path) -> dict[str, Any]:
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except json.JSONDecodeError as exc:
+        raise ZapError(f"not valid JSON (line {exc.lineno}: {exc.msg})", path=path,
+                       fix="fix the syntax or delete the file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ZapError(f"cannot read ({exc.__class__.__name__})", path=path,
+                       fix="check permissions and encoding (UTF-8)") from None
+    if not isinstance(data, dict):
+        raise ZapError("must hold a JSON object at top level", path=path,
+                       fix="wrap the fields in { ... }")
+    return data
+
+
+def inside_folder(folder: Path, name: str, source: Path) -> Path:
+    """Resolve a file named by a JSON field, refusing anything outside the assembly folder."""
+    candidate = Path(name)
+    if candidate.is_absolute() or ".." in candidate.parts:
+        raise ZapError(f"names a file outside the assembly folder: '{name}'", path=source,
+                       fix="use a path relative to the folder, without '..'")
+    resolved = (folder / candidate).resolve()
+    if folder.resolve() not in resolved.parents and resolved != folder.resolve():
+        raise ZapError(f"names a file outside the assembly folder: '{name}'", path=source,
+                       fix="use a path relative to the folder")
+    return resolved
+
+
+def load_mesh(path: Path, max_mb: float) -> trimesh.Trimesh:
+    """One mesh file as a single Trimesh (scenes are concatenated); errors name the file."""
+    size_mb = path.stat().st_size / 1e6
+    if size_mb > max_mb:
+        raise ZapError(f"mesh is {size_mb:.1f} MB, over the {max_mb:g} MB limit", path=path,
+                       fix="decimate it, or raise the limit with --max-mesh-mb / ZAP_MAX_MESH_MB")
+    if size_mb == 0:
+        raise ZapError("mesh file is empty", path=path, fix="re-export the part")
+    try:
+        loaded = trimesh.load(str(path), force="mesh", process=True)
+    except Exception as exc:  # trimesh raises many types for corrupt files
+        raise ZapError(f"cannot parse mesh ({exc.__class__.__name__}: {str(exc)[:80]})",
+                       path=path, fix="re-export it as OBJ/STL/PLY") from None
+    if not isinstance(loaded, trimesh.Trimesh) or len(loaded.faces) == 0:
+        raise ZapError("mesh has no faces", path=path, fix="re-export the part as a surface mesh")
+    if not np.all(np.isfinite(loaded.vertices)):
+        raise ZapError("mesh has non-finite vertex coordinates", path=path,
+                       fix="re-export the part")
+    return loaded
+
+
+def asap_transform(state: list[float]) -> np.ndarray:
+    """ASAP ``final_state``: translation plus SciPy extrinsic 'xyz' Euler angles (radians)."""
+    matrix = np.eye(4)
+    matrix[:3, 3] = state[:3]
+    if len(state) == 6:
+        matrix[:3, :3] = Rotation.from_euler("xyz", state[3:]).as_matrix()
+    return matrix
+
+
+def up_to_z(up: str, source: Path) -> np.ndarray:
+    """Rotation taking the declared up axis onto +z (identity for 'z')."""
+    if up not in UP_AXES:
+        raise ZapError(f"unknown up axis '{up}'", path=source, fix=f"use one of {list(UP_AXES)}")
+    v = np.array(UP_AXES[up], dtype=float)
+    matrix = np.eye(4)
+    if np.allclose(v, [0, 0, 1]):
+        return matrix
+    if np.allclose(v, [0, 0, -1]):
+        matrix[:3, :3] = Rotation.from_euler("x", np.pi).as_matrix()
+        return matrix
+    rot, _ = Rotation.align_vectors([[0, 0, 1]], [v])
+    matrix[:3, :3] = rot.as_matrix()
+    return matrix
+
+
+def guess_units(diagonal: float, asap_config: bool) -> tuple[str, str]:
+    """Guess the file units from the size, for files that do not say.
+
+    Products we plan for are between about 1 cm and 3 m across. A diagonal above
+    10 units is then far more likely millimetres than metres; ASAP's own files are
+    centimetres (its simulator works in cm), so a ``config.json`` implies cm.
+    """
+    if asap_config:
+        return "cm", "assumed centimetres (ASAP config.json present, no 'units' in assembly.json)"
+    if diagonal > 10.0:
+        return "mm", f"assumed millimetres (size {diagonal:.3g} units; set 'units' to override)"
+    return "m", f"assumed metres (size {diagonal:.3g} units; set 'units' to override)"
+
+
+def discover_meshes(folder: Path, notes: list[LoadNote]) -> dict[str, Path]:
+    """Map part id (file stem) to mesh file; report duplicate stems and unknown files."""
+    found: dict[str, Path] = {}
+    for path in sorted(folder.iterdir(), key=lambda p: natural_key(p.name)):
+        if path.is_dir() or path.name.startswith("."):
+            continue
+        ext = path.suffix.lower()
+        if ext in MESH_EXTENSIONS:
+            if path.stem in found:
+                notes.append(LoadNote("error", "duplicate-id",
+                                      f"part id '{path.stem}' has two meshes ({found[path.stem].name},"
+                                      f" {path.name}); only {found[path.stem].name} is used",
+                                      path))
+                continue
+            found[path.stem] = path
+        elif path.name.lower() not in KNOWN_SIDE_FILES and ext in {".dae", ".3mf", ".step", ".stp",
+                                                                 ".iges", ".fbx", ".blend", ".3ds",
+                                                                 ".gltf", ".x3d", ".wrl"}:
+            notes.append(LoadNote("error", "unknown-extension",
+                                  f"'{path.name}' is not a supported mesh format; it was ignored "
+                                  f"(convert it to one of {', '.join(MESH_EXTENSIONS)})", path))
+    return found
+
+
+def load_assembly(path: str | Path, *, max_mesh_mb: float | None = None) -> Assembly:
+    """Load an assembly folder (or a single ``assembly.json`` inside one)."""
+    folder = Path(path)
+    if folder.is_file() and folder.name == "assembly.json":
+        folder = folder.parent
+    if not folder.exists():
+        raise ZapError("no such folder", path=folder, fix="pass the folder holding the part meshes")
+    if not folder.is_dir():
+        raise ZapError(f"not a folder (an assembly is a folder of {'/'.join(MESH_EXTENSIONS)} files)",
+                       path=folder, fix="pass the folder that contains this file")
+    limit = DEFAULT_MAX_MESH_MB if max_mesh_mb is None else max_mesh_mb
+    notes: list[LoadNote] = []
+    meta_path = folder / "assembly.json"
+    meta = read_json(meta_path) if meta_path.exists() else {}
+    config_path = folder / "config.json"
+    config = read_json(config_path) if config_path.exists() else {}
+
+    files = discover_meshes(folder, notes)
+    part_meta = meta.get("parts", {})
+    if not isinstance(part_meta, dict):
+        raise ZapError("'parts' must be an object keyed by part id", path=meta_path,
+                       fix='write "parts": {"0": {"name": ...}, ...}')
+    for pid, info in part_meta.items():
+        if isinstance(info, dict) and "file" in info:
+            target = inside_folder(folder, str(info["file"]), meta_path)
+            if not target.exists():
+                raise ZapError(f"part '{pid}' names a missing file '{info['file']}'", path=meta_path,
+                               fix="fix the name or add the mesh")
+            if target.suffix.lower() not in MESH_EXTENSIONS:
+                raise ZapError(f"part '{pid}' file '{info['file']}' has an unknown extension",
+                               path=meta_path, fix=f"use one of {', '.join(MESH_EXTENSIONS)}")
+            files[str(pid)] = target
+    if not files:
+        unknown = [p.name for p in folder.iterdir() if p.is_file()
+                   and p.name.lower() not in KNOWN_SIDE_FILES]
+        hint = f" (found {', '.join(unknown[:3])})" if unknown else ""
+        raise ZapError(f"no part meshes in the folder{hint}", path=folder,
+                       fix=f"add one {'/'.join(MESH_EXTENSIONS)} file per part")
+
+    meshes = {pid: load_mesh(p, limit) for pid, p in files.items()}
+
+    states = config.get("final_state", config) if config else {}
+    if states and not isinstance(states, dict):
+        raise ZapError("'final_state' must map part ids to poses", path=config_path,
+                       fix='write "final_state": {"0": [x, y, z, rx, ry, rz], ...}')
+    for pid, state in (states or {}).items():
+        if str(pid) not in meshes:
+            continue
+        if not (isinstance(state, list) and len(state) in (3, 6)
+                and all(isinstance(v, (int, float)) for v in state)):
+            raise ZapError(f"final_state of part '{pid}' must be 3 or 6 numbers", path=config_path,
+                           fix="use [x, y, z] or [x, y, z, rx, ry, rz]")
+        meshes[str(pid)].apply_transform(asap_transform(state))
+
+    raw_lo = np.min([m.bounds[0] for m in meshes.values()], axis=0)
+    raw_hi = np.max([m.bounds[1] for m in meshes.values()], axis=0)
+    raw_diag = float(np.linalg.norm(raw_hi - raw_lo))
+    units = meta.get("units")
+    if units is None:
+        units, why = guess_units(raw_diag, bool(config))
+        notes.append(LoadNote("info", "units-assumed", why, meta_path if meta else folder))
+    elif units not in UNIT_SCALE:
+        raise ZapError(f"unknown units '{units}'", path=meta_path,
+                       fix=f"use one of {', '.join(UNIT_SCALE)}")
+    scale = UNIT_SCALE[units]
+    up = str(meta.get("up", "z"))
+    frame = up_to_z(up, meta_path)
+    frame[:3, :3] *= scale
+    frame[:3, 3] *= scale
+    for mesh in meshes.values():
+        mesh.apply_transform(frame)
+    diag_m = raw_diag * scale
+    if not 0.005 <= diag_m <= 20.0:
+        notes.append(LoadNote("warning", "suspicious-units",
+                              f"assembly is {diag_m:.4g} m across in '{units}'; check 'units'",
+                              meta_path if meta else folder))
+
+    ordered = sorted(meshes, key=natural_key)
+    parts = {}
+    for pid in ordered:
+        info = part_meta.get(pid, {}) if isinstance(part_meta.get(pid, {}), dict) else {}
+        parts[pid] = Part(id=pid, mesh=meshes[pid], name=str(info.get("name") or pid),
+                          source=files[pid], metadata=info)
+    base = meta.get("base_part")
+    if base is not None and str(base) not in parts:
+        raise ZapError(f"base_part '{base}' is not a part id", path=meta_path,
+                       fix=f"use one of {', '.join(ordered)}")
+    goal = meta.get("goal")
+    return Assembly(
+        name=str(meta.get("name") or folder.resolve().name),
+        parts=parts,
+        root=folder,
+        units="m",
+        source_units=units,
+        up="z",
+        base_part=str(base) if base is not None else None,
+        category=meta.get("category"),
+        goal=str(goal) if goal else None,
+        metadata=meta,
+        notes=notes,
+    )

@@ -1,0 +1,1 @@
+"""The ``zap`` command line: one subcommand module per stage of the data flow."""
