@@ -10,10 +10,10 @@ is watertight.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
 
 import numpy as np
 import trimesh
+from scipy.spatial import cKDTree
 
 DEFAULT_SAMPLES = 6000
 
@@ -31,11 +31,6 @@ def surface_points(mesh: trimesh.Trimesh, count: int = DEFAULT_SAMPLES, seed: in
     rng = np.random.default_rng(seed)
     samples, _ = trimesh.sample.sample_surface(mesh, count, seed=int(rng.integers(1 << 31)))
     return np.vstack([mesh.vertices, samples])
-
-
-@lru_cache(maxsize=256)
-def _query(mesh_id: int, mesh: trimesh.Trimesh) -> trimesh.proximity.ProximityQuery:
-    return trimesh.proximity.ProximityQuery(mesh)
 
 
 def closest_distance(mesh: trimesh.Trimesh, points: np.ndarray) -> np.ndarray:
@@ -63,15 +58,29 @@ def boxes_apart(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.linalg.norm(gap))
 
 
-def _one_way(a_points: np.ndarray, b: trimesh.Trimesh, margin: float) -> tuple[float, float]:
+def sample_spacing(mesh: trimesh.Trimesh, n_points: int) -> float:
+    """Typical distance between neighbouring surface samples."""
+    return float(np.sqrt(max(mesh.area, 1e-18) / max(n_points, 1)))
+
+
+def _one_way(a_points: np.ndarray, b: trimesh.Trimesh, b_points: np.ndarray,
+             margin: float) -> tuple[float, float]:
+    """Distance from ``a_points`` to ``b`` and how deep they reach inside it.
+
+    A KD-tree over ``b``'s samples discards points that are clearly far from the
+    surface, so exact closest-point queries only run where the parts meet.
+    """
     near = a_points[within_box(a_points, b.bounds, margin)]
     if len(near) == 0:
         return np.inf, 0.0
-    dist = closest_distance(b, near)
     inner = inside(b, near)
-    depth = float(dist[inner].max()) if inner.any() else 0.0
-    min_dist = 0.0 if inner.any() else float(dist.min())
-    return min_dist, depth
+    depth = float(closest_distance(b, near[inner]).max()) if inner.any() else 0.0
+    outer = near[~inner]
+    reach = margin + 2 * sample_spacing(b, len(b_points))
+    rough, _ = cKDTree(b_points).query(outer, distance_upper_bound=reach)
+    close = outer[np.isfinite(rough)]
+    min_dist = float(closest_distance(b, close).min()) if len(close) else np.inf
+    return (0.0 if inner.any() else min_dist), depth
 
 
 def pair_proximity(
@@ -91,8 +100,8 @@ def pair_proximity(
         return PairProximity(gap, 0.0)
     a_points = surface_points(a) if a_points is None else a_points
     b_points = surface_points(b) if b_points is None else b_points
-    d_ab, p_ab = _one_way(a_points, b, margin)
-    d_ba, p_ba = _one_way(b_points, a, margin)
+    d_ab, p_ab = _one_way(a_points, b, b_points, margin)
+    d_ba, p_ba = _one_way(b_points, a, a_points, margin)
     distance = min(d_ab, d_ba)
     if not np.isfinite(distance):
         distance = max(gap, margin * 1.0001)

@@ -1,0 +1,118 @@
+"""Structured Part Dossiers (paper §3.3): the planning-ready description of each part.
+
+This schema is the contract between the parser, the planner and the VLMs that
+fill it; ``docs/dossier.schema.json`` is exported from it. Everything in a
+dossier comes from observations (or a VLM looking at them), never from meshes
+or the labels of the assembly description. Frames: the staging ("table") frame in metres, z up.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+Role = Literal[
+    "base", "body", "panel", "leg", "rail", "shaft", "gear", "ring", "fastener", "pin", "nut",
+    "cover", "wheel", "brick", "connector", "other",
+]
+Feature = Literal[
+    "hole", "blind_hole", "peg", "stud", "socket", "slot", "thread", "flat", "none",
+]
+#: The six axial directions of a part's own frame (its oriented-box axes, largest first).
+AXIAL_DIRECTIONS: tuple[str, ...] = ("+x", "-x", "+y", "-y", "+z", "-z")
+ROLES: tuple[str, ...] = Role.__args__  # type: ignore[attr-defined]
+FEATURES: tuple[str, ...] = Feature.__args__  # type: ignore[attr-defined]
+
+
+class Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class SemSum(Strict):
+    """Functional affordance: what the part is and what it does for the goal."""
+
+    name: str = Field(description="short descriptive name, e.g. 'long cylindrical leg'")
+    role: Role
+    colour: str = Field(description="dominant colour seen in the RGB crops")
+    material: str = Field(description="apparent material, e.g. 'wood', 'metal', 'plastic'")
+    description: str = Field(description="one sentence on shape and notable features")
+    assembly_role: str = Field(description="its role relative to the goal text")
+
+
+class PhysProp(Strict):
+    """Metric geometric primitives from the deterministic geometric stream."""
+
+    obb_dims: tuple[float, float, float] = Field(description="oriented box size, m, descending")
+    obb_axes: tuple[tuple[float, float, float], ...] = Field(
+        description="unit axes of the oriented box (rows), matching obb_dims; the part frame")
+    aabb_dims: tuple[float, float, float] = Field(description="axis-aligned size on the table, m")
+    centroid: tuple[float, float, float] = Field(description="centre in the staging frame, m")
+    volume: float = Field(ge=0, description="volume estimate, m^3")
+    mass_kg: float = Field(ge=0, description="mass estimate from volume and apparent material")
+    principal_axes: tuple[tuple[float, float, float], ...] = Field(
+        description="principal axes of the observed points (rows), largest spread first")
+    elongation: float = Field(ge=0, description="largest / smallest box dimension")
+    duplicate_group: int | None = Field(
+        default=None, description="id shared by parts that look identical; null if unique")
+
+
+class Interface(Strict):
+    """The mating feature seen at one of the six extremities of the part frame."""
+
+    direction: str = Field(description="one of +x, -x, +y, -y, +z, -z (part frame)")
+    feature: Feature
+    size: float = Field(ge=0, description="feature diameter or width, m (0 for flat/none)")
+    depth: float = Field(default=0.0, ge=0, description="feature depth or height, m")
+    position: tuple[float, float] = Field(
+        default=(0.0, 0.0), description="feature centre on that face, face coordinates, m")
+    confidence: float = Field(ge=0, le=1)
+
+
+class Dossier(Strict):
+    part_id: str
+    sem_sum: SemSum
+    phys_prop: PhysProp
+    interfaces: list[Interface] = Field(description="one entry per axial direction")
+
+    def interface(self, direction: str) -> Interface | None:
+        return next((i for i in self.interfaces if i.direction == direction), None)
+
+
+class LikelyMate(Strict):
+    """A plug/receiver pair whose sizes match (e.g. a peg that fits a hole)."""
+
+    a: str
+    a_direction: str
+    b: str
+    b_direction: str
+    kind: str = Field(description="e.g. 'peg-hole', 'thread-hole', 'stud-socket', 'face-face'")
+    score: float = Field(ge=0, le=1)
+
+
+class Relations(Strict):
+    likely_mates: list[LikelyMate] = Field(default_factory=list)
+    duplicate_groups: list[list[str]] = Field(default_factory=list)
+    candidate_base: str | None = None
+
+
+class ImplicitManual(Strict):
+    """The 'implicit manual': a natural-language summary plus its relational JSON form."""
+
+    summary: str
+    relations: Relations
+
+
+class DossierSet(Strict):
+    """Everything the planner sees about an assembly: goal, dossiers, implicit manual."""
+
+    format: Literal["zap.dossiers/1"] = "zap.dossiers/1"
+    assembly: str
+    goal: str | None
+    backend: str = Field(description="who filled the semantic stream: 'heuristic' or a VLM spec")
+    images_used: bool = True
+    dossiers: list[Dossier]
+    manual: ImplicitManual
+
+    def by_id(self) -> dict[str, Dossier]:
+        return {d.part_id: d for d in self.dossiers}
