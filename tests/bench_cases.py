@@ -1,0 +1,19 @@
+"""Case functions for the runner tests: real work on real assemblies, importable by workers."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from zap.assembly import contact_graph, load_assembly
+
+
+def contact_case(case: dict[str, Any]) -> dict[str, Any]:
+    """'Solves' a case when the contact graph is connected; fails on purpose for method 'crash'."""
+    if case["method"] == "crash":
+        raise RuntimeError("deliberate crash")
+    asm = load_assembly(case["assembly"])
+    graph = contact_graph(asm).graph(asm.ids)
+    import networkx as nx
+
+    return {"success": nx.is_connected(graph), "verifier_calls": graph.number_of_edges(),
+            "n_parts": len(asm)}
