@@ -1,0 +1,72 @@
+"""``zap observe``: photograph an assembly's parts (or read a real capture) and write ``OUT/``."""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+from rich.console import Console
+
+from zap.assembly import load_assembly
+from zap.perception import (
+    DepthNoise,
+    ObserveConfig,
+    RenderConfig,
+    RigConfig,
+    StagingConfig,
+    is_capture,
+    load_real_capture,
+    observe,
+    observe_capture,
+)
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "observe",
+        help="stage, render and segment the parts into part-centric three-view observations",
+        description="Lay the parts of ASSEMBLY out on a table, render three RGB-D views "
+                    "(front, side, top), segment them into instances and write per-part crops, "
+                    "point clouds, cameras.json and contact_sheet.png to --out. ASSEMBLY may "
+                    "also be a real capture: a folder with front/, side/, top/ each holding "
+                    "rgb.png, depth.png (uint16 mm) and camera.json.")
+    p.add_argument("assembly", type=Path, help="assembly folder, or a capture folder")
+    p.add_argument("--out", type=Path, required=True, help="output folder")
+    p.add_argument("--spacing", type=float, default=StagingConfig.spacing,
+                   help="gap between parts as a fraction of the median part size (default "
+                        "%(default)s)")
+    p.add_argument("--min-gap", type=float, default=StagingConfig.min_gap,
+                   help="smallest gap between parts in metres (default %(default)s)")
+    p.add_argument("--width", type=int, default=RigConfig.width, help="image width (px)")
+    p.add_argument("--height", type=int, default=RigConfig.height, help="image height (px)")
+    p.add_argument("--noise", action="store_true", help="add D435-like depth noise and holes")
+    p.add_argument("--seed", type=int, default=0, help="seed of the depth noise")
+    p.add_argument("--goal", default=None, help="goal text for a real capture (else goal.txt)")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    console = Console(stderr=True)
+    start = time.perf_counter()
+    config = ObserveConfig(
+        staging=StagingConfig(spacing=args.spacing, min_gap=args.min_gap),
+        rig=RigConfig(width=args.width, height=args.height),
+        render=RenderConfig(noise=DepthNoise(seed=args.seed) if args.noise else None),
+    )
+    if is_capture(args.assembly):
+        obs = observe_capture(load_real_capture(args.assembly, goal=args.goal), args.out, config,
+                              progress=True)
+    else:
+        obs = observe(load_assembly(args.assembly), args.out, config, progress=True)
+    seg = obs.segmentation
+    line = f"{obs.assembly_name}: {len(obs.parts)} instances"
+    if seg.get("ground_truth"):
+        assoc = seg["association"]
+        line += (f", mIoU {seg['miou_mean']:.3f} (front {seg['miou']['front']:.3f}, side "
+                 f"{seg['miou']['side']:.3f}, top {seg['miou']['top']:.3f}), merged "
+                 f"{seg['merged']}, split {seg['split']}, missed {seg['missed']}, association "
+                 f"errors {assoc['errors']}")
+    console.print(f"{line} in {time.perf_counter() - start:.1f} s")
+    console.print(f"wrote {args.out / 'observations.json'} and {args.out / 'contact_sheet.png'}")
+    return 0

@@ -1,0 +1,249 @@
+"""Instance segmentation from depth alone: remove the table plane, cluster in 3D, project back.
+
+This never sees ground-truth ids, colours or meshes, so the same code runs on a
+real three-camera capture. Each view's valid depth pixels are back-projected
+into the table frame; the table plane (nominally z = 0) is refined by RANSAC;
+points clearly above it from all three views are fused into one occupancy grid
+whose 26-connected components are the instances. Every pixel then takes the
+label of its own point's voxel, so an instance carries the same label in all
+views by construction (the cross-view association is done in 3D).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+from scipy.spatial import ConvexHull, Delaunay, QhullError, cKDTree
+
+from zap.errors import ZapError
+from zap.perception.camera import CameraRig
+
+MAX_VOXELS = 60_000_000
+
+
+@dataclass(frozen=True)
+class SegmentConfig:
+    """Thresholds, in metres unless noted.
+
+    ``voxel`` None picks 2.5x the coarsest view's median pixel footprint on the
+    objects (at least ``min_voxel``): fine enough to keep parts a few millimetres
+    apart separate, coarse enough that a surface seen at a slant stays connected.
+    Points must rise ``min_height`` (or 4 sigma of the table's depth noise, if
+    more) above the plane. Where no camera sees the face joining two pieces of a
+    part (the shoulder between a leg and its thread), the pieces come apart: a
+    component joins one at least twice its size (``absorb_share``) within
+    ``absorb_radius``, which must stay below the staging gap (2 cm by default).
+    Components with fewer than ``min_points`` points left over are noise.
+    Parts lie apart on the table, never on or under each other, so a component
+    whose points lie mostly inside a larger one's footprint (the convex hull of
+    its points seen from above) is part of it: a brace seen through a frame.
+    """
+
+    voxel: float | None = None
+    voxel_factor: float = 2.5
+    min_height: float = 0.001
+    plane_tolerance: float = 0.004
+    plane_max_offset: float = 0.02
+    plane_max_tilt_deg: float = 10.0
+    ransac_iterations: int = 300
+    min_points: int = 40
+    absorb_radius: float = 0.008
+    absorb_share: float = 0.5
+    min_voxel: float = 0.002
+    fill_px: int = 2
+    seed: int = 0
+
+
+@dataclass
+class Segmentation:
+    """Instances found in one capture; label k (1-based) is ``clusters[k - 1]``."""
+
+    plane: np.ndarray  # (4,) a, b, c, d with (a, b, c) the unit upward normal
+    voxel: float
+    height_threshold: float
+    labels: dict[str, np.ndarray]  # per view (H, W) uint16, 0 = table / no instance
+    clusters: list[np.ndarray]  # fused table-frame points of each instance, (N, 3)
+
+
+def fit_table_plane(points: np.ndarray, cfg: SegmentConfig) -> tuple[np.ndarray, float]:
+    """RANSAC plane near z = 0 with an upward normal; returns the plane and its noise sigma.
+
+    Only planes within ``plane_max_tilt_deg`` of horizontal and ``plane_max_offset``
+    of z = 0 are candidates, so the flat top of a big part lying on the table can
+    never win over the table itself.
+    """
+    rng = np.random.default_rng(cfg.seed)
+    sample = points[rng.choice(len(points), min(len(points), 20000), replace=False)]
+    a, b, c = (sample[rng.integers(len(sample), size=cfg.ransac_iterations)] for _ in range(3))
+    normals = np.cross(b - a, c - a)
+    length = np.linalg.norm(normals, axis=1)
+    ok = length > 1e-12
+    normals = normals[ok] / length[ok, None]
+    normals *= np.where(normals[:, 2] < 0, -1.0, 1.0)[:, None]
+    offsets = -np.einsum("ij,ij->i", normals, a[ok])
+    ok = (normals[:, 2] >= np.cos(np.radians(cfg.plane_max_tilt_deg)))
+    ok &= np.abs(offsets) <= cfg.plane_max_offset
+    normals, offsets = normals[ok], offsets[ok]
+    counts = np.zeros(len(normals), dtype=int)
+    for start in range(0, len(normals), 64):  # bounded memory: 64 planes x 20000 points
+        dist = sample @ normals[start:start + 64].T + offsets[start:start + 64]
+        counts[start:start + 64] = np.count_nonzero(np.abs(dist) < cfg.plane_tolerance, axis=0)
+    if len(counts) == 0 or counts.max() < 0.02 * len(sample):
+        raise ZapError("no table plane found near z = 0 in the depth images",
+                       fix="calibrate the cameras in the table frame (metres, z up, table top "
+                           "at z = 0) and make sure the table is in view")
+    best = int(np.argmax(counts))
+    normal, d = normals[best], float(offsets[best])
+    inliers = points[np.abs(points @ normal + d) < cfg.plane_tolerance]
+    centre = inliers.mean(axis=0)
+    normal = np.linalg.eigh(np.cov((inliers - centre).T))[1][:, 0]  # least-variance axis
+    normal *= np.sign(normal[2])
+    d = -float(normal @ centre)
+    resid = inliers @ normal + d
+    sigma = 1.4826 * float(np.median(np.abs(resid - np.median(resid))))
+    return np.append(normal, d), sigma
+
+
+def pick_voxel(rig: CameraRig, depths: dict[str, np.ndarray], above: dict[str, np.ndarray],
+               cfg: SegmentConfig) -> float:
+    if cfg.voxel is not None:
+        return cfg.voxel
+    footprints = [float(np.median(depths[v].reshape(-1)[idx])) / rig[v].K[0, 0]
+                  for v, idx in above.items() if len(idx)]
+    return max(cfg.min_voxel, cfg.voxel_factor * max(footprints)) if footprints else 0.005
+
+
+def cluster_points(points: np.ndarray, voxel: float) -> tuple[np.ndarray, float]:
+    """26-connected components of the occupied voxels; label per point (1-based) and voxel."""
+    lo = points.min(axis=0)
+    while True:
+        shape = np.floor((points.max(axis=0) - lo) / voxel).astype(int) + 1
+        if np.prod(shape.astype(float)) <= MAX_VOXELS:
+            break
+        voxel *= 1.25
+    cells = np.floor((points - lo) / voxel).astype(int)
+    grid = np.zeros(shape, dtype=bool)
+    grid[cells[:, 0], cells[:, 1], cells[:, 2]] = True
+    labelled, _ = ndimage.label(grid, structure=np.ones((3, 3, 3), dtype=bool))
+    return labelled[cells[:, 0], cells[:, 1], cells[:, 2]], voxel
+
+
+def absorb_fragments(points: np.ndarray, comp: np.ndarray, radius: float, share: float,
+                     cell: float) -> np.ndarray:
+    """Join each component to a component at least 1/``share`` times its size within ``radius``.
+
+    Components are visited smallest first; distances are measured between their
+    points thinned to one per ``cell``, which is exact to within one cell.
+    """
+    sizes = np.bincount(comp).astype(float)
+    sizes[0] = 0
+    members = np.split(np.argsort(comp, kind="stable"), np.cumsum(np.bincount(comp))[:-1])
+    order = [int(k) for k in np.argsort(sizes, kind="stable") if sizes[k] > 0]
+    reps, boxes, trees = {}, {}, {}
+    for k in order:
+        pts = points[members[k]]
+        _, first = np.unique(np.floor(pts / cell).astype(np.int64), axis=0, return_index=True)
+        reps[k] = pts[first]
+        boxes[k] = (reps[k].min(axis=0) - radius, reps[k].max(axis=0) + radius)
+    lookup = np.arange(len(sizes))
+    for i, small in enumerate(order):
+        best, best_dist = None, radius
+        for big in order[i + 1:]:
+            if sizes[small] >= share * sizes[big]:
+                continue
+            lo, hi = boxes[big]
+            if np.any(reps[small].max(axis=0) < lo) or np.any(reps[small].min(axis=0) > hi):
+                continue
+            if big not in trees:
+                trees[big] = cKDTree(reps[big])
+            dist = float(trees[big].query(reps[small], distance_upper_bound=best_dist)[0].min())
+            if dist < best_dist:
+                best, best_dist = big, dist
+        if best is not None:
+            lookup[small] = best
+            sizes[best] += sizes[small]
+    for k in reversed(order):  # resolve chains: small -> bigger -> biggest
+        lookup[k] = lookup[lookup[k]]
+    return lookup[comp]
+
+
+def merge_enclosed(points: np.ndarray, comp: np.ndarray) -> np.ndarray:
+    """Merge each component whose points lie mostly in a larger one's top-view convex hull."""
+    sizes = np.bincount(comp)
+    members = np.split(np.argsort(comp, kind="stable"), np.cumsum(sizes)[:-1])
+    order = [int(k) for k in np.argsort(-sizes, kind="stable") if k > 0 and sizes[k] > 0]
+    sample = {k: points[members[k][:: max(1, sizes[k] // 2000)], :2] for k in order}
+    boxes = {k: (v.min(axis=0), v.max(axis=0)) for k, v in sample.items()}
+    hulls: dict[int, Delaunay] = {}
+    lookup = np.arange(len(sizes))
+    for i, small in enumerate(order):
+        centre = sample[small].mean(axis=0)
+        for big in order[:i]:
+            lo, hi = boxes[big]
+            if np.any(centre < lo) or np.any(centre > hi):
+                continue
+            if big not in hulls:
+                try:
+                    hulls[big] = Delaunay(sample[big][ConvexHull(sample[big]).vertices])
+                except (QhullError, ValueError):  # a flat sliver encloses nothing
+                    continue
+            if np.mean(hulls[big].find_simplex(sample[small]) >= 0) >= 0.5:
+                lookup[small] = lookup[big]
+                break
+    return lookup[comp]
+
+
+def fill_holes(labels: np.ndarray, depth: np.ndarray, radius: int) -> np.ndarray:
+    """Give pixels without depth (sensor holes) the label of the nearest instance pixel nearby."""
+    if radius <= 0 or not labels.any():
+        return labels
+    dist, (iy, ix) = ndimage.distance_transform_edt(labels == 0, return_indices=True)
+    fill = (depth == 0) & (dist <= radius)
+    out = labels.copy()
+    out[fill] = labels[iy[fill], ix[fill]]
+    return out
+
+
+def segment(rig: CameraRig, depths: dict[str, np.ndarray],
+            config: SegmentConfig | None = None) -> Segmentation:
+    """Segment the instances seen in ``depths`` (per view, camera-z metres, 0 = no data)."""
+    cfg = config or SegmentConfig()
+    views = list(depths)
+    back = {v: rig[v].backproject(depths[v]) for v in views}
+    every = np.concatenate([pts for pts, _ in back.values()])
+    if len(every) < 100:
+        raise ZapError("the depth images hold almost no valid pixels",
+                       fix="check that depth.png is uint16 millimetres and the scene is in range")
+    plane, sigma = fit_table_plane(every, cfg)
+    threshold = max(cfg.min_height, 4 * sigma)
+    above_pts, above_idx = {}, {}
+    for v, (pts, idx) in back.items():
+        keep = pts @ plane[:3] + plane[3] > threshold
+        above_pts[v], above_idx[v] = pts[keep], idx[keep]
+    voxel = pick_voxel(rig, depths, above_idx, cfg)
+    fused = np.concatenate([above_pts[v] for v in views])
+    if len(fused) == 0:
+        empty = {v: np.zeros(depths[v].shape, dtype=np.uint16) for v in views}
+        return Segmentation(plane, voxel, threshold, empty, [])
+    comp, voxel = cluster_points(fused, voxel)
+    comp = absorb_fragments(fused, comp, cfg.absorb_radius, cfg.absorb_share, voxel)
+    comp = merge_enclosed(fused, comp)
+    sizes = np.bincount(comp)
+    sizes[0] = 0
+    kept = np.flatnonzero(sizes >= cfg.min_points)
+    centroids = np.array([fused[comp == k].mean(axis=0) for k in kept]).reshape(-1, 3)
+    kept = kept[np.lexsort((centroids[:, 1], centroids[:, 0]))] if len(kept) else kept
+    relabel = np.zeros(len(sizes), dtype=np.uint16)
+    relabel[kept] = np.arange(1, len(kept) + 1)
+    point_labels = relabel[comp]
+    labels, start = {}, 0
+    for v in views:
+        n = len(above_idx[v])
+        image = np.zeros(depths[v].size, dtype=np.uint16)
+        image[above_idx[v]] = point_labels[start:start + n]
+        labels[v] = fill_holes(image.reshape(depths[v].shape), depths[v], cfg.fill_px)
+        start += n
+    clusters = [fused[point_labels == k] for k in range(1, len(kept) + 1)]
+    return Segmentation(plane, voxel, threshold, labels, clusters)
