@@ -63,24 +63,50 @@ def sample_spacing(mesh: trimesh.Trimesh, n_points: int) -> float:
     return float(np.sqrt(max(mesh.area, 1e-18) / max(n_points, 1)))
 
 
+#: Exact closest-point queries (about 50 us each) run on at most this many candidates per side.
+MAX_EXACT = 400
+
+
+def _extreme_candidates(points: np.ndarray, rough: np.ndarray, slack: float,
+                        largest: bool) -> np.ndarray:
+    """Points whose exact distance may be the extreme one, given KD distances ``rough``.
+
+    The KD distance to the nearest surface sample over-estimates the distance to
+    the surface by at most the sample spacing (``slack``), so only points within
+    ``slack`` of the extreme KD value can hold the extreme exact value.
+    """
+    if largest:
+        keep = rough >= rough.max() - slack
+        order = np.argsort(-rough[keep])
+    else:
+        keep = rough <= rough.min() + slack
+        order = np.argsort(rough[keep])
+    return points[keep][order[:MAX_EXACT]]
+
+
 def _one_way(a_points: np.ndarray, b: trimesh.Trimesh, b_points: np.ndarray,
              margin: float) -> tuple[float, float]:
     """Distance from ``a_points`` to ``b`` and how deep they reach inside it.
 
-    A KD-tree over ``b``'s samples discards points that are clearly far from the
-    surface, so exact closest-point queries only run where the parts meet.
+    A KD-tree over ``b``'s samples ranks the points cheaply; exact closest-point
+    queries then run only on the few candidates for the extreme values.
     """
     near = a_points[within_box(a_points, b.bounds, margin)]
     if len(near) == 0:
         return np.inf, 0.0
+    slack = 2 * sample_spacing(b, len(b_points))
+    tree = cKDTree(b_points)
     inner = inside(b, near)
-    depth = float(closest_distance(b, near[inner]).max()) if inner.any() else 0.0
-    outer = near[~inner]
-    reach = margin + 2 * sample_spacing(b, len(b_points))
-    rough, _ = cKDTree(b_points).query(outer, distance_upper_bound=reach)
-    close = outer[np.isfinite(rough)]
-    min_dist = float(closest_distance(b, close).min()) if len(close) else np.inf
-    return (0.0 if inner.any() else min_dist), depth
+    if inner.any():
+        rough, _ = tree.query(near[inner])
+        deep = _extreme_candidates(near[inner], rough, slack, largest=True)
+        return 0.0, float(closest_distance(b, deep).max())
+    rough, _ = tree.query(near, distance_upper_bound=margin + slack)
+    close = np.isfinite(rough)
+    if not close.any():
+        return np.inf, 0.0
+    nearest = _extreme_candidates(near[close], rough[close], slack, largest=False)
+    return float(closest_distance(b, nearest).min()), 0.0
 
 
 def pair_proximity(

@@ -1,0 +1,203 @@
+"""Verifier figures: precompute time, time per check, cache hit rate, memory, naive baseline.
+
+    .venv/bin/python benchmarks/verifier.py [--sizes 5,15,30] [--no-real] [--checks 2000]
+
+For generated peg-and-plate towers of about 5, 15 and 30 parts and for the real
+assemblies in ``../shared/data/real``: cold precompute of the blocking relation
+(contact graph shown apart: it is the assembly layer's), time per check after
+it, the cache hit rate of a lazy (no precompute) run of random checks, the
+reload time from the disk cache, peak memory, and the same checks done naively
+(every check sweeps the candidate against each placed part for every motion,
+no relation) with the ratio. For the real assemblies it also says whether an
+assembly order exists with translations only and with screws (exhaustive
+search over placed sets, which is cheap once the relation is known), and the
+penetration a pure translation would cause where a screw was needed.
+Prints tables; nothing is asserted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import random
+import resource
+import tempfile
+import time
+import tracemalloc
+from functools import cache
+from pathlib import Path
+
+import manifold3d as mf
+import numpy as np
+import trimesh
+from rich.console import Console
+from rich.table import Table
+
+from zap.assembly import Assembly, Part, load_assembly
+from zap.verify import Motion, Verifier, VerifierConfig
+
+REAL = Path(__file__).resolve().parents[2] / "shared" / "data" / "real"
+console = Console(width=220)
+
+
+def tower_assembly(parts: int) -> Assembly:
+    """A base plate with columns of 3 pegged plates on a grid: ``parts`` parts in all."""
+    side = max(2, int(np.ceil(np.sqrt((parts - 1) / 3))))
+    solids = {"0": mf.Manifold.cube([40.0 * side, 40.0 * side, 10.0])}
+
+    def peg(x: float, y: float, z: float) -> mf.Manifold:
+        return mf.Manifold.cylinder(8.0, 5.0, 5.0, 32).translate([x, y, z])
+
+    for n in range(parts - 1):
+        column, level = n // 3, n % 3
+        x, y = 40.0 * (column % side) + 20, 40.0 * (column // side) + 20
+        z = 10.0 + 12.0 * level
+        plate = mf.Manifold.cube([34.0, 34.0, 12.0]).translate([x - 17, y - 17, z])
+        plate = plate - peg(x, y, z - 0.01) + peg(x, y, z + 12.0)
+        if level == 0:
+            solids["0"] = solids["0"] + peg(x, y, 10.0)
+        solids[str(n + 1)] = plate
+    parts_ = {}
+    for pid, solid in solids.items():
+        mesh = solid.to_mesh()
+        tm = trimesh.Trimesh(np.asarray(mesh.vert_properties)[:, :3] * 1e-3,
+                             np.asarray(mesh.tri_verts))
+        parts_[pid] = Part(id=pid, mesh=tm, name=pid)
+    return Assembly(name=f"tower{parts}", parts=parts_)
+
+
+def random_queries(ids: list[str], count: int, seed: int) -> list[tuple[str, list[str]]]:
+    rng = random.Random(seed)
+    queries = []
+    for _ in range(count):
+        part = rng.choice(ids)
+        others = [i for i in ids if i != part]
+        queries.append((part, rng.sample(others, rng.randint(1, len(others)))))
+    return queries
+
+
+def measure(asm: Assembly, checks: int, naive_checks: int, config: VerifierConfig) -> dict:
+    with tempfile.TemporaryDirectory() as folder:
+        lazy = Verifier(asm, config, cache_dir=folder)
+        queries = random_queries(asm.ids, checks, seed=1)
+        t = time.perf_counter()
+        for part, placed in queries[:200]:
+            lazy.check(part, placed)
+        lazy_s = time.perf_counter() - t
+        lazy_hits = lazy.stats["cache_hits"] / max(1, lazy.stats["calls"])
+
+    with tempfile.TemporaryDirectory() as folder:
+        v = Verifier(asm, config, cache_dir=folder)
+        t = time.perf_counter()
+        v.contact(asm.ids[0], asm.ids[-1])  # builds the contact graph
+        contact_s = time.perf_counter() - t
+        tracemalloc.start()
+        t = time.perf_counter()
+        v.precompute(progress=False)
+        precompute_s = time.perf_counter() - t
+        _, peak = tracemalloc.get_traced_memory()
+        tracemalloc.stop()
+        v.reset_stats()
+        t = time.perf_counter()
+        for part, placed in queries:
+            v.check(part, placed)
+        check_s = (time.perf_counter() - t) / len(queries)
+        hit_rate = v.stats["cache_hits"] / v.stats["calls"]
+        t = time.perf_counter()
+        Verifier(asm, config, cache_dir=folder).check(*queries[0])
+        reload_s = time.perf_counter() - t
+
+        t = time.perf_counter()
+        agree = 0
+        for part, placed in queries[:naive_checks]:
+            motions = v.motions(part)
+            free = [m for m in motions if not any(v.sweep(part, j, m) for j in placed)]
+            agree += bool(free) == v.check(part, placed).feasible or \
+                v.check(part, placed).reason == "floating"
+        naive_s = (time.perf_counter() - t) / max(1, naive_checks)
+    return {"contact_s": contact_s, "precompute_s": precompute_s, "check_ms": check_s * 1e3,
+            "hit_rate": hit_rate, "lazy_hit_rate": lazy_hits, "lazy_s": lazy_s,
+            "reload_ms": reload_s * 1e3, "peak_mb": peak / 1e6, "naive_ms": naive_s * 1e3,
+            "ratio": naive_s / check_s, "agree": f"{agree}/{naive_checks}",
+            "motions": sum(len(v.motions(p)) for p in asm.ids) / len(asm)}
+
+
+def solvable(v: Verifier) -> list[str] | None:
+    """An assembly order (base first) if any exists, by search over placed sets."""
+    ids = v.assembly.ids
+
+    @cache
+    def finish(placed: frozenset[str]) -> tuple[str, ...] | None:
+        if len(placed) == len(ids):
+            return ()
+        for part in ids:
+            if part not in placed and v.check(part, placed).feasible:
+                rest = finish(placed | {part})
+                if rest is not None:
+                    return (part, *rest)
+        return None
+
+    for base in ids:
+        rest = finish(frozenset([base]))
+        if rest is not None:
+            return [base, *rest]
+    return None
+
+
+def screw_report(v: Verifier) -> list[str]:
+    notes = []
+    for part in v.assembly.ids:
+        for m in v.motions(part):
+            if not m.is_screw:
+                continue
+            partner = min((j for j in v.assembly.ids if j != part and v.sweep(part, j, Motion(
+                m.direction))), default=None, key=lambda j: v.contact(part, j)[0])
+            cut = v.penetration(part, partner, Motion(m.direction)) if partner else 0.0
+            notes.append(f"{part}: {m.key}; straight out past {partner}: cuts {cut * 1e3:.2f} mm")
+    return notes
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sizes", default="5,15,30")
+    ap.add_argument("--checks", type=int, default=2000)
+    ap.add_argument("--naive-checks", type=int, default=20)
+    ap.add_argument("--no-real", action="store_true")
+    args = ap.parse_args()
+    config = VerifierConfig()
+    rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    cases = [tower_assembly(int(n)) for n in args.sizes.split(",") if n]
+    if not args.no_real and REAL.exists():
+        cases += [load_assembly(p) for p in sorted(REAL.iterdir()) if (p / "assembly.json").exists()]
+    table = Table(title="verifier (2-core machine; times in the same run)")
+    for col in ("assembly", "parts", "motions/part", "contact graph s", "precompute s",
+                "check ms", "hit rate", "lazy 200 s", "lazy hit rate", "reload ms", "peak MB",
+                "naive ms", "naive/check", "agree"):
+        table.add_column(col, justify="right")
+    for asm in cases:
+        r = measure(asm, args.checks, args.naive_checks, config)
+        table.add_row(asm.name, str(len(asm)), f"{r['motions']:.1f}", f"{r['contact_s']:.2f}",
+                      f"{r['precompute_s']:.2f}", f"{r['check_ms']:.3f}", f"{r['hit_rate']:.0%}",
+                      f"{r['lazy_s']:.2f}", f"{r['lazy_hit_rate']:.0%}", f"{r['reload_ms']:.0f}",
+                      f"{r['peak_mb']:.0f}", f"{r['naive_ms']:.1f}", f"{r['ratio']:.0f}x",
+                      r["agree"])
+        console.print(f"measured {asm.name}")
+    console.print(table)
+    rss = (resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - rss0) / 1e3
+    console.print(f"process peak RSS: {rss:.0f} MB above start")
+    if args.no_real or not REAL.exists():
+        return
+    solv = Table(title="real assemblies: is there an assembly order?")
+    for col in ("assembly", "translations only", "with screws", "screws found"):
+        solv.add_column(col)
+    with tempfile.TemporaryDirectory() as folder:
+        for asm in [c for c in cases if c.root is not None]:
+            plain = solvable(Verifier(asm, VerifierConfig(screws=False), cache_dir=folder))
+            v = Verifier(asm, config, cache_dir=folder)
+            order = solvable(v)
+            solv.add_row(asm.name, ",".join(plain) if plain else "no",
+                         ",".join(order) if order else "no", "\n".join(screw_report(v)) or "-")
+    console.print(solv)
+
+
+if __name__ == "__main__":
+    main()

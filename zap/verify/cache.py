@@ -1,0 +1,50 @@
+"""On-disk cache of the blocking relation, keyed by mesh contents and verifier settings.
+
+A benchmark rerun (or a second process of a pool) loads the relation instead of
+sweeping again. Files are written atomically so that parallel workers never read
+half a file; a corrupt or foreign file is ignored and rebuilt.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+#: Bump when the sweep or search changes, so relations computed by older code are not reused.
+FORMAT = 2
+
+
+def default_cache_dir() -> Path:
+    env = os.environ.get("ZAP_CACHE_DIR")
+    return Path(env) if env else Path.home() / ".cache" / "zap"
+
+
+def cache_path(folder: Path, digest: str, config_key: str) -> Path:
+    return folder / "verify" / f"{digest[:24]}-{config_key}.json"
+
+
+def load(path: Path, digest: str, config_key: str) -> dict[str, Any] | None:
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    if not isinstance(data, dict) or data.get("format") != FORMAT:
+        return None
+    if data.get("digest") != digest or data.get("config") != config_key:
+        return None
+    return data
+
+
+def save(path: Path, data: dict[str, Any]) -> None:
+    """Write ``data`` atomically; an unwritable cache folder only costs the cache."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-", suffix=".json")
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            json.dump({"format": FORMAT, **data}, fh)
+        os.replace(tmp, path)
+    except OSError:
+        return
