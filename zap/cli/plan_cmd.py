@@ -1,0 +1,75 @@
+"""``zap plan``: observe -> parse -> plan -> re-validate, then plan.json, the log and the GIF."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from rich.table import Table
+
+from zap.cli.common import add_assembly_argument, console, load_from_args
+from zap.errors import ZapError
+from zap.execute.flow import plan_assembly
+from zap.planner import METHODS, PlanBudget
+from zap.vlm import SPEC_HELP
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("plan", help="plan an assembly sequence (observe, parse, IDA, verify)")
+    add_assembly_argument(p)
+    p.add_argument("--out", required=True, help="output folder for plan.json, the log and GIF")
+    p.add_argument("--vlm", default="heuristic", help=f"proposer/parser backend: {SPEC_HELP}")
+    p.add_argument("--method", default="ida", choices=METHODS, help="planner (default ida)")
+    p.add_argument("--budget", type=int, default=400, help="verifier calls allowed (default 400)")
+    p.add_argument("--proposer-budget", type=int, default=None, help="proposer calls allowed")
+    p.add_argument("--time-budget", type=float, default=None, help="wall-time limit, seconds")
+    p.add_argument("--base", default=None, help="fix the base part id (default: from dossiers)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the random baseline")
+    p.add_argument("--obs", default=None, help="observation folder to reuse (default OUT/observations)")
+    p.add_argument("--cache", default=None, help="VLM record/replay cache (SQLite file)")
+    p.add_argument("--no-gif", action="store_true", help="skip the GIF of the sequence")
+    p.add_argument("--json", action="store_true", help="print plan.json instead of a table")
+    p.set_defaults(func=run_plan)
+
+
+def _motion(step: dict) -> str:
+    d = step["insert_direction"]
+    text = "-" if d is None else "(" + ", ".join(f"{x:+.2f}" for x in d) + ")"
+    if step.get("screw"):
+        text += f" screw, pitch {step['screw']['pitch'] * 1000:+.1f} mm"
+    return text
+
+
+def run_plan(args: argparse.Namespace) -> int:
+    for flag, value in (("--budget", args.budget), ("--proposer-budget", args.proposer_budget)):
+        if value is not None and value < 1:
+            raise ZapError(f"{flag} must be at least 1, not {value}", fix=f"pass {flag} 400")
+    assembly = load_from_args(args)
+    budget = PlanBudget(args.budget, args.proposer_budget, args.time_budget)
+    with console.status(f"planning {assembly.name} ({len(assembly)} parts, {args.method})"):
+        out = plan_assembly(assembly, args.out, method=args.method, vlm=args.vlm, budget=budget,
+                            base=args.base, seed=args.seed, obs_dir=args.obs,
+                            gif=not args.no_gif, progress=not args.json, vlm_cache=args.cache)
+    data = out.result.to_plan_json()
+    if args.json:
+        print(json.dumps(data, indent=1))
+        return 0 if data["success"] and out.revalidation["valid"] else 1
+    table = Table(title=f"{assembly.name}: {args.method} with {data['vlm']}, base {data['base_part']}")
+    for col in ("step", "part", "insert direction / screw", "rationale"):
+        table.add_column(col, overflow="fold")
+    for s in data["sequence"]:
+        table.add_row(str(s["step"]), s["part"], _motion(s), s["rationale"])
+    console.print(table)
+    st = data["stats"]
+    console.print(f"verifier calls {st['verifier_calls']}, proposer calls {st['proposer_calls']}, "
+                  f"backtracks {st['backtracks']}, tokens {st['tokens']}, "
+                  f"{st['wall_time_s']:.2f} s")
+    if data["success"]:
+        ok = out.revalidation["valid"] and out.revalidation["complete"]
+        console.print("[green]plan found[/]; re-validated step by step: "
+                      + ("[green]valid[/]" if ok else f"[red]INVALID[/] {out.revalidation}"))
+    else:
+        console.print(f"[red]FAILURE[/]: {data['failure']['reason']}")
+    for name, path in out.files.items():
+        console.print(f"{name}: {path}")
+    return 0 if data["success"] and out.revalidation["valid"] else 1

@@ -1,0 +1,35 @@
+"""``make demo``: the whole flow, offline, on a small generated lamp whose stem screws in.
+
+It generates the assembly (seeded, so every run is the same), writes it as an
+assembly folder, and runs ``zap plan`` on it with the embedded defaults — the
+heuristic proposer and the geometric verifier — then says where to look.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from zap.bench.suite import generate, write_assembly
+from zap.cli.main import main as zap
+
+OUT = Path("demo-out")
+
+
+def run(out: Path = OUT) -> int:
+    assembly_dir = out / "lamp_assembly"
+    if not (assembly_dir / "assembly.json").exists():
+        write_assembly(generate("lamp", 5, seed=7, name="demo_lamp"), assembly_dir)
+    print(f"assembly: {assembly_dir}  (zap info {assembly_dir})")
+    code = zap(["info", str(assembly_dir)])
+    if code:
+        return code
+    code = zap(["plan", str(assembly_dir), "--out", str(out / "plan")])
+    print(f"\noutputs in {out / 'plan'}: plan.json (the sequence), search_log.json (the IDA tree),"
+          f" sequence.gif (the assembly, step by step), observations/contact_sheet.png (what the"
+          f" cameras saw), dossiers.json (the implicit manual)")
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(run())

@@ -1,0 +1,39 @@
+"""Choosing the base part p_base from the dossiers: the largest receiver with the most mates.
+
+Algorithm 1 takes p_base as given; a user may still pass one (``--base``). The
+planner ranks every part as a base so that a run whose first base proves
+infeasible can go on to the next one within the same budget.
+"""
+
+from __future__ import annotations
+
+from zap.planner.facts import Facts, natural_key
+
+_ROLE_BONUS = {"base": 1.5, "body": 1.0, "panel": 0.2, "fastener": -1.0, "pin": -1.0,
+               "nut": -1.0, "cover": -0.8}
+
+
+def base_score(facts: Facts, part: str) -> float:
+    """Receiving counts most (mates it receives, holes/sockets/slots it shows), then size,
+    then mates with parts other than its own duplicates, then the role and the parser's pick.
+
+    Mates among identical parts are ignored here: a parser that pairs pins with pins
+    must not make a pin the base.
+    """
+    own = facts.duplicates(part)
+    mates = [m for m in facts.mates.get(part, []) if m.partner not in own]
+    receives = len({m.partner for m in mates if m.receives})
+    features = min(facts.receiving.get(part, 0), 8)
+    partners = len({m.partner for m in mates})
+    size = facts.volume.get(part, 0.0) / facts.max_volume
+    bonus = _ROLE_BONUS.get(facts.role.get(part, "other"), 0.0)
+    suggested = 1.0 if facts.candidate_base == part else 0.0
+    return 2.0 * receives + 0.5 * features + 4.0 * size + 0.5 * partners + bonus + suggested
+
+
+def rank_bases(facts: Facts | None, parts: tuple[str, ...]) -> list[str]:
+    """Every part, best base first; without dossiers, the natural id order."""
+    ordered = sorted(parts, key=natural_key)
+    if facts is None:
+        return ordered
+    return sorted(ordered, key=lambda p: -base_score(facts, p))

@@ -1,0 +1,94 @@
+"""Planning facts distilled from the dossiers alone (never meshes, names or labels).
+
+Both the base-part choice and the heuristic proposer read the same few facts:
+who likely mates with whom and on which side (receiver or plug), roles, sizes
+and duplicate groups. Keeping them in one place keeps the two consistent.
+"""
+
+from __future__ import annotations
+
+import re
+from collections import defaultdict
+from dataclasses import dataclass, field
+
+from zap.parser.schema import Dossier, DossierSet
+
+#: Features that take another part in (the "hole" side of a plug/receiver mate).
+RECEIVING = frozenset({"hole", "blind_hole", "socket", "slot"})
+#: Features that go into another part.
+PLUGGING = frozenset({"peg", "stud", "thread"})
+
+
+def natural_key(text: str) -> tuple:
+    """Order "2" before "10", so ties between parts break the way people number them."""
+    return tuple((0, int(t)) if t.isdigit() else (1, t) for t in re.split(r"(\d+)", text) if t)
+
+
+@dataclass(frozen=True)
+class Mate:
+    partner: str
+    kind: str
+    score: float
+    receives: bool  # this part holds the receiving feature
+    plugs: bool  # this part holds the plugging feature
+
+
+@dataclass
+class Facts:
+    ids: tuple[str, ...]
+    role: dict[str, str] = field(default_factory=dict)
+    volume: dict[str, float] = field(default_factory=dict)
+    mass: dict[str, float] = field(default_factory=dict)
+    mates: dict[str, list[Mate]] = field(default_factory=lambda: defaultdict(list))
+    group: dict[str, frozenset[str]] = field(default_factory=dict)
+    has_flat: dict[str, bool] = field(default_factory=dict)  # can rest on a flat face
+    receiving: dict[str, int] = field(default_factory=dict)  # holes, sockets, slots seen
+    candidate_base: str | None = None
+
+    @property
+    def max_volume(self) -> float:
+        return max(self.volume.values(), default=0.0) or 1.0
+
+    def partners(self, part: str) -> set[str]:
+        return {m.partner for m in self.mates.get(part, [])}
+
+    def duplicates(self, part: str) -> frozenset[str]:
+        """The other parts that look identical to ``part``."""
+        return self.group.get(part, frozenset()) - {part}
+
+    @classmethod
+    def from_dossiers(cls, dossiers: DossierSet) -> Facts:
+        by_id = dossiers.by_id()
+        facts = cls(ids=tuple(sorted(by_id, key=natural_key)))
+        for pid, d in by_id.items():
+            facts.role[pid] = d.sem_sum.role
+            facts.volume[pid] = d.phys_prop.volume
+            facts.mass[pid] = d.phys_prop.mass_kg
+            facts.has_flat[pid] = any(i.feature == "flat" for i in d.interfaces)
+            facts.receiving[pid] = sum(max(i.count, 1) for i in d.interfaces
+                                       if i.feature in RECEIVING)
+        for m in dossiers.manual.relations.likely_mates:
+            if m.a not in by_id or m.b not in by_id or m.a == m.b:
+                continue
+            fa = _feature(by_id[m.a], m.a_direction)
+            fb = _feature(by_id[m.b], m.b_direction)
+            facts.mates[m.a].append(Mate(m.b, m.kind, m.score, fa in RECEIVING, fa in PLUGGING))
+            facts.mates[m.b].append(Mate(m.a, m.kind, m.score, fb in RECEIVING, fb in PLUGGING))
+        groups: list[list[str]] = [list(g) for g in dossiers.manual.relations.duplicate_groups]
+        by_group: dict[int, list[str]] = defaultdict(list)
+        for pid, d in by_id.items():
+            if d.phys_prop.duplicate_group is not None:
+                by_group[d.phys_prop.duplicate_group].append(pid)
+        groups.extend(by_group.values())
+        for g in groups:
+            members = frozenset(p for p in g if p in by_id)
+            for p in members:
+                facts.group[p] = facts.group.get(p, frozenset()) | members
+        base = dossiers.manual.relations.candidate_base
+        facts.candidate_base = base if base in by_id else None
+        return facts
+
+
+def _feature(dossier: Dossier, direction: str) -> str:
+    face = dossier.interface(direction)
+    return face.feature if face else "none"

@@ -1,0 +1,280 @@
+"""IDA (Algorithm 1): propose–verify–backtrack over sub-assemblies, plus three switchable gains.
+
+The search is a depth-first walk of states (S, C): at each state the proposer
+ranks the available parts, candidates are verified in rank order, the first
+feasible one is placed, and a state where none passes is a dead end that sends
+the search back to the last stable sub-assembly, which tries its next branch.
+
+Beyond the paper (each in :class:`SearchOptions`, so the gain can be measured):
+
+* ``backjump`` — conflict-directed backjumping. A part *blocked* (not merely
+  floating) by a placed set B stays blocked by every superset of B (the
+  verifier's monotonicity), so every state that holds B but not that part is
+  dead. The search records the nogood (B, part), jumps back to just before the
+  most recent member of B was placed, and never enters such a state again.
+* ``memo`` — states are sets: a sub-assembly found dead along one order is never
+  expanded again along another.
+* ``rerank`` — when the search comes back to a state, the proposer ranks its untried
+  parts again, now knowing the failures below (Algorithm 1 re-proposes at the state it
+  reverted to; switch it off to keep each state's first ranking).
+* ``dead_end_check`` — right after ranking a new state, check up to
+  ``dead_end_limit`` parts the proposer flagged ``at_risk``; a blocked one proves
+  the state dead before any deeper work is spent on it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from zap.parser.schema import DossierSet
+from zap.planner.budget import Meter
+from zap.planner.history import HistoryLog
+from zap.planner.proposal import (
+    Failure,
+    Proposal,
+    ProposalContext,
+    Proposer,
+    complete_ranking,
+)
+from zap.planner.protocols import VerdictLike, VerifierLike
+
+
+@dataclass(frozen=True)
+class SearchOptions:
+    backjump: bool = True
+    memo: bool = True
+    dead_end_check: bool = False
+    dead_end_limit: int = 2
+    rerank: bool = True
+
+    def to_json(self) -> dict[str, Any]:
+        return {"backjump": self.backjump, "memo": self.memo,
+                "dead_end_check": self.dead_end_check, "dead_end_limit": self.dead_end_limit,
+                "rerank": self.rerank}
+
+
+@dataclass(frozen=True)
+class PlacedStep:
+    """One transition of S: the part, the verdict that admitted it, and why it was proposed."""
+
+    part: str
+    verdict: VerdictLike
+    proposal: Proposal
+
+
+@dataclass
+class SearchOutcome:
+    success: bool
+    base: str
+    steps: list[PlacedStep]
+    failure: dict[str, Any] | None = None
+
+
+@dataclass
+class _Node:
+    id: int
+    placed: frozenset[str]
+    sequence: tuple[str, ...]
+    step: PlacedStep | None
+    ranking: list[Proposal] | None = None
+    cursor: int = 0
+    checked: dict[str, VerdictLike] = field(default_factory=dict)
+    stale: bool = False  # the search came back here: what it learned below may re-rank
+
+
+class Search:
+    """One planning run's search state, shared by every base part it tries.
+
+    Dead states and nogoods depend only on part sets (the verifier sees sets), so
+    they stay valid when the run moves on to another base part.
+    """
+
+    def __init__(self, parts: Sequence[str], verifier: VerifierLike, proposer: Proposer,
+                 dossiers: DossierSet | None, meter: Meter, history: HistoryLog,
+                 options: SearchOptions):
+        self.parts = tuple(parts)
+        self.verifier = verifier
+        self.proposer = proposer
+        self.dossiers = dossiers
+        self.meter = meter
+        self.history = history
+        self.options = options
+        self.dead: set[frozenset[str]] = set()
+        self.nogoods: list[tuple[frozenset[str], str]] = []
+        self.failures: list[Failure] = []
+        self.deepest: tuple[str, ...] = ()
+
+    # -- the two searches -------------------------------------------------------------
+
+    def ida(self, base: str) -> SearchOutcome:
+        """Algorithm 1 from C0 = {base}; returns the sequence or why the tree is exhausted."""
+        stack = [self._node(None, frozenset({base}), (), None, base)]
+        while stack:
+            self.meter.check_time()
+            node = stack[-1]
+            if len(node.placed) == len(self.parts):
+                return SearchOutcome(True, base, [n.step for n in stack[1:] if n.step])
+            if node.ranking is None:
+                self._rank(node, base)
+                if self.options.dead_end_check and self._precheck(stack, base):
+                    continue
+            elif node.stale and self.options.rerank:
+                self._rerank(node, base)
+            cand = self._next_candidate(node)
+            if cand is None:
+                self._dead_end(stack)
+                continue
+            verdict = node.checked.pop(cand, None)
+            if verdict is None:
+                verdict = self._verify(node, cand)
+            if verdict.feasible:
+                proposal = next(p for p in node.ranking or [] if p.part == cand)
+                stack.append(self._node(node, node.placed | {cand}, node.sequence + (cand,),
+                                        PlacedStep(cand, verdict, proposal), base))
+            elif verdict.reason == "blocked" and self.options.backjump:
+                self._backjump(stack, cand, verdict.blockers)
+        return SearchOutcome(False, base, [], self._failure("exhausted",
+                             f"every branch from base {base} is a dead end"))
+
+    def greedy(self, base: str) -> SearchOutcome:
+        """The paper's "w/o IDA": commit to the top proposal; a rejected proposal fails the plan."""
+        node = self._node(None, frozenset({base}), (), None, base)
+        steps: list[PlacedStep] = []
+        while len(node.placed) < len(self.parts):
+            self.meter.check_time()
+            self._rank(node, base)
+            top = (node.ranking or [])[0]
+            verdict = self._verify(node, top.part)
+            if not verdict.feasible:
+                return SearchOutcome(False, base, [], self._failure(
+                    "rejected", f"greedy: top proposal {top.part} was {verdict.reason}",
+                    part=top.part, blockers=sorted(verdict.blockers)))
+            steps.append(PlacedStep(top.part, verdict, top))
+            node = self._node(node, node.placed | {top.part}, node.sequence + (top.part,),
+                              steps[-1], base)
+        return SearchOutcome(True, base, steps)
+
+    # -- pieces -------------------------------------------------------------------------
+
+    def _node(self, parent: _Node | None, placed: frozenset[str], sequence: tuple[str, ...],
+              step: PlacedStep | None, base: str) -> _Node:
+        node_id = self.history.new_node(parent.id if parent else None, placed, sequence, base)
+        if step is not None:
+            self.history.record("step", node=node_id, part=step.part, depth=len(sequence))
+        if len(sequence) > len(self.deepest):
+            self.deepest = sequence
+        return _Node(node_id, placed, sequence, step)
+
+    def _rank(self, node: _Node, base: str) -> None:
+        available = tuple(p for p in self.parts if p not in node.placed)
+        ctx = ProposalContext(self.dossiers, base, node.sequence, node.placed, available,
+                              tuple(self.failures))
+        self.meter.spend_proposer_call()
+        ranking = self.proposer.rank(ctx)
+        ranking.proposals = complete_ranking(ranking.proposals, available,
+                                             "not ranked by the proposer")
+        self.meter.tokens += ranking.tokens
+        node.ranking = ranking.proposals
+        self.history.record("proposal", node=node.id, **ranking.to_json())
+
+    def _rerank(self, node: _Node, base: str) -> None:
+        """Algorithm 1 re-proposes at the state it backtracked to: rank the untried parts again."""
+        node.stale = False
+        ranking = node.ranking or []
+        untried = tuple(p.part for p in ranking[node.cursor:])
+        if len(untried) < 2:
+            return
+        ctx = ProposalContext(self.dossiers, base, node.sequence, node.placed, untried,
+                              tuple(self.failures))
+        self.meter.spend_proposer_call()
+        fresh = self.proposer.rank(ctx)
+        fresh.proposals = complete_ranking(fresh.proposals, untried, "not ranked by the proposer")
+        self.meter.tokens += fresh.tokens
+        node.ranking = ranking[: node.cursor] + fresh.proposals
+        self.history.record("proposal", node=node.id, rerank=True, **fresh.to_json())
+
+    def _verify(self, node: _Node, part: str) -> VerdictLike:
+        self.meter.spend_verifier_call()
+        verdict = self.verifier.check(part, node.placed)
+        blockers = frozenset(verdict.blockers) & node.placed
+        self.proposer.observe(part, node.placed, verdict.feasible, verdict.reason, blockers)
+        if not verdict.feasible:
+            self.failures.append(Failure(part, node.placed, verdict.reason, blockers))
+        self.history.record("verify", node=node.id, part=part, call=self.meter.verifier_calls,
+                            feasible=verdict.feasible, reason=verdict.reason,
+                            blockers=sorted(blockers), verdict=verdict.to_json())
+        return verdict
+
+    def _next_candidate(self, node: _Node) -> str | None:
+        """Advance the node's cursor past children already known to be dead."""
+        ranking = node.ranking or []
+        while node.cursor < len(ranking):
+            part = ranking[node.cursor].part
+            node.cursor += 1
+            child = node.placed | {part}
+            if self.options.memo and child in self.dead:
+                self.history.record("skip", node=node.id, part=part, why="memo")
+                continue
+            nogood = self._nogood_for(child)
+            if nogood is not None:
+                self.history.record("skip", node=node.id, part=part, why="nogood",
+                                    blocked=nogood[1], blockers=sorted(nogood[0]))
+                continue
+            return part
+        return None
+
+    def _nogood_for(self, placed: frozenset[str]) -> tuple[frozenset[str], str] | None:
+        for blockers, part in self.nogoods:
+            if part not in placed and blockers <= placed:
+                return blockers, part
+        return None
+
+    def _precheck(self, stack: list[_Node], base: str) -> bool:
+        """Early dead-end detection; True when it proved the top state dead and moved the stack."""
+        node = stack[-1]
+        flagged = [p.part for p in (node.ranking or [])[1:] if p.at_risk]
+        for part in flagged[: self.options.dead_end_limit]:
+            verdict = self._verify(node, part)
+            if verdict.reason != "blocked":
+                if verdict.feasible:
+                    node.checked[part] = verdict
+                continue
+            self.history.record("dead_end_detected", node=node.id, part=part,
+                                blockers=sorted(frozenset(verdict.blockers) & node.placed))
+            if self.options.backjump:
+                self._backjump(stack, part, verdict.blockers)
+            else:
+                self._dead_end(stack)
+            return True
+        return False
+
+    def _dead_end(self, stack: list[_Node]) -> None:
+        node = stack.pop()
+        self.dead.add(node.placed)
+        self.history.record("dead_end", node=node.id, placed=sorted(node.placed))
+        if stack:
+            stack[-1].stale = True
+            self.meter.backtracks += 1
+            self.history.record("backtrack", node=node.id, to=stack[-1].id)
+
+    def _backjump(self, stack: list[_Node], part: str, blockers: frozenset[str]) -> None:
+        """Drop every state on the path that holds all of ``part``'s blockers."""
+        node = stack[-1]
+        conflict = frozenset(blockers) & node.placed
+        if not conflict:
+            return
+        self.nogoods.append((conflict, part))
+        popped = 0
+        while stack and conflict <= stack[-1].placed:
+            self.dead.add(stack.pop().placed)
+            popped += 1
+        self.history.record("backjump", node=node.id, to=stack[-1].id if stack else None,
+                            part=part, blockers=sorted(conflict), levels=popped)
+        if stack:
+            stack[-1].stale = True
+            self.meter.backtracks += 1
+
+    def _failure(self, kind: str, reason: str, **extra: Any) -> dict[str, Any]:
+        return {"kind": kind, "reason": reason, "deepest_sequence": list(self.deepest), **extra}

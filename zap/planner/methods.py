@@ -1,0 +1,149 @@
+"""``plan()``: one entry point for IDA, its ablations and the baselines.
+
+Methods (``METHODS``):
+
+* ``ida`` — Algorithm 1 with backjumping and memo (the default), heuristic or VLM proposer;
+* ``ida-plain`` — Algorithm 1 exactly as the paper states it (chronological backtracking);
+* ``ida-nobj`` / ``ida-nomemo`` — one of the two gains switched off;
+* ``ida-dead`` — ``ida`` plus early dead-end detection;
+* ``greedy`` — the paper's "w/o IDA": the top proposal or FAILURE, at every step;
+* ``random`` — seeded random order, same verification, backtracking and budget as ``ida``;
+* ``asap-heur`` — ASAP-style disassembly with geometric heuristics (needs a GeometrySummary);
+* ``no-image`` — ``ida`` whose proposer gets no images (the caller parses without images too);
+* ``no-dossier`` — ``ida`` whose proposer and base choice see part ids only.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import replace
+from typing import Any
+
+from zap.errors import ZapError
+from zap.parser.schema import DossierSet
+from zap.planner.base import rank_bases
+from zap.planner.budget import BudgetSpent, Meter, PlanBudget
+from zap.planner.disassembly import DisassemblySearch, GeometrySummary
+from zap.planner.facts import Facts, natural_key
+from zap.planner.heuristic import HeuristicProposer
+from zap.planner.history import HistoryLog
+from zap.planner.ida import Search, SearchOptions, SearchOutcome
+from zap.planner.proposal import Proposer
+from zap.planner.protocols import VerifierLike
+from zap.planner.random_proposer import RandomProposer
+from zap.planner.result import PlanResult
+
+_IDA_OPTIONS = {
+    "ida": SearchOptions(),
+    "ida-plain": SearchOptions(backjump=False, memo=False),
+    "ida-nobj": SearchOptions(backjump=False, memo=True),
+    "ida-nomemo": SearchOptions(backjump=True, memo=False),
+    "ida-dead": SearchOptions(dead_end_check=True),
+    "random": SearchOptions(),
+    "no-image": SearchOptions(),
+    "no-dossier": SearchOptions(),
+}
+METHODS: tuple[str, ...] = (*_IDA_OPTIONS, "greedy", "asap-heur")
+
+
+def default_proposer(method: str, dossiers: DossierSet | None, seed: int,
+                     vlm: Any = None, images: Sequence[bytes] = ()) -> Proposer:
+    """The proposer a method uses; ``vlm`` is a :class:`zap.vlm.Backend` or None (heuristic)."""
+    if method == "random":
+        return RandomProposer(seed)
+    if method == "no-dossier" or dossiers is None or not dossiers.dossiers_used:
+        return HeuristicProposer(None, name="no-dossier")
+    heuristic = HeuristicProposer(Facts.from_dossiers(dossiers))
+    if vlm is None or getattr(vlm, "spec", "heuristic") == "heuristic":
+        return heuristic
+    from zap.planner.vlm_proposer import VLMProposer
+
+    return VLMProposer(vlm, heuristic, images=() if method == "no-image" else images)
+
+
+def plan(dossiers: DossierSet, verifier: VerifierLike, *, method: str = "ida",
+         proposer: Proposer | None = None, budget: PlanBudget | None = None,
+         base: str | None = None, options: SearchOptions | None = None, seed: int = 0,
+         geometry: GeometrySummary | None = None, vlm: Any = None,
+         images: Sequence[bytes] = ()) -> PlanResult:
+    """Plan an assembly sequence for the parts in ``dossiers``; never raises on FAILURE.
+
+    ``base`` fixes p_base; otherwise bases are tried best first (from the dossiers,
+    or from ``geometry`` for ``asap-heur``) until one succeeds or the budget is spent.
+    """
+    if method not in METHODS:
+        raise ZapError(f"unknown planning method '{method}'", fix=f"use one of {', '.join(METHODS)}")
+    ids = set(dossiers.part_ids) | {d.part_id for d in dossiers.dossiers}
+    parts = tuple(sorted(ids, key=natural_key))
+    if len(parts) < 1:
+        raise ZapError(f"dossiers of '{dossiers.assembly}' list no parts",
+                       fix="re-run `zap parse` on the observations")
+    if base is not None and base not in parts:
+        raise ZapError(f"base part '{base}' is not one of the parts", fix=f"use one of {', '.join(parts)}")
+    if method == "asap-heur" and geometry is None:
+        raise ZapError("asap-heur needs a geometry summary of the meshes",
+                       fix="call zap.execute.geometry.geometry_summary(assembly)")
+    meter = Meter(budget or PlanBudget())
+    history = HistoryLog()
+    search_opts = options or _IDA_OPTIONS.get(method, SearchOptions())
+    hide = method == "no-dossier" or not dossiers.dossiers_used
+    facts = None if hide else Facts.from_dossiers(dossiers)
+    if proposer is None:
+        proposer = default_proposer(method, dossiers, seed, vlm, images)
+    if base is not None:
+        bases = [base]
+    elif method == "asap-heur":
+        assert geometry is not None
+        bases = geometry.bases()
+    else:
+        bases = rank_bases(facts, parts)
+    if method == "greedy":
+        bases = bases[:1]
+    history.record("start", method=method, parts=list(parts), bases=bases,
+                   proposer=getattr(proposer, "name", "?"), options=search_opts.to_json(),
+                   budget=meter.budget.to_json())
+    search = Search(parts, verifier, proposer, None if hide else dossiers, meter, history,
+                    search_opts)
+    disassembly = (DisassemblySearch(parts, verifier, geometry, meter, history)
+                   if method == "asap-heur" and geometry is not None else None)
+    outcome = SearchOutcome(False, bases[0], [], None)
+    tried: list[str] = []
+    try:
+        for b in bases:
+            tried.append(b)
+            history.record("base", base=b)
+            if len(parts) == 1:
+                outcome = SearchOutcome(True, b, [])
+            elif disassembly is not None:
+                outcome = disassembly.run(b)
+            elif method == "greedy":
+                outcome = search.greedy(b)
+            else:
+                outcome = search.ida(b)
+            if outcome.success:
+                break
+    except BudgetSpent as spent:
+        outcome = SearchOutcome(False, tried[-1], [], {
+            "kind": "budget", "reason": str(spent), "budget": spent.which,
+            "deepest_sequence": list(search.deepest)})
+    if outcome.failure is not None:
+        outcome.failure = {**outcome.failure, "bases_tried": tried}
+        if outcome.failure["kind"] == "exhausted" and len(tried) > 1:
+            outcome.failure["reason"] = (f"every branch is a dead end from each base tried "
+                                         f"({', '.join(tried)})")
+    history.record("end", success=outcome.success, failure=outcome.failure)
+    stats = {**meter.stats(), "nodes": history.nodes, "bases_tried": len(tried)}
+    fallbacks = getattr(proposer, "fallbacks", None)
+    if fallbacks is not None:
+        stats["vlm_fallbacks"] = len(fallbacks)
+    vlm_spec = getattr(vlm, "spec", None) if vlm is not None else None
+    settings = {"method": method, "proposer": getattr(proposer, "name", "?"), "seed": seed,
+                "base_given": base, "options": search_opts.to_json(),
+                "budget": meter.budget.to_json()}
+    return PlanResult(dossiers.assembly, method, vlm_spec or "heuristic", outcome.success,
+                      outcome.base, outcome.steps, stats, outcome.failure, history, settings)
+
+
+def with_options(method: str, **changes: Any) -> SearchOptions:
+    """The method's search options with some switches changed (benchmark ablations)."""
+    return replace(_IDA_OPTIONS.get(method, SearchOptions()), **changes)
