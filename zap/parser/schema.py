@@ -46,12 +46,14 @@ class PhysProp(Strict):
     obb_dims: tuple[float, float, float] = Field(description="oriented box size, m, descending")
     obb_axes: tuple[tuple[float, float, float], ...] = Field(
         description="unit axes of the oriented box (rows), matching obb_dims; the part frame")
+    obb_center: tuple[float, float, float] = Field(
+        default=(0.0, 0.0, 0.0), description="centre of the oriented box, staging frame, m")
     aabb_dims: tuple[float, float, float] = Field(description="axis-aligned size on the table, m")
     centroid: tuple[float, float, float] = Field(description="centre in the staging frame, m")
     volume: float = Field(ge=0, description="volume estimate, m^3")
     mass_kg: float = Field(ge=0, description="mass estimate from volume and apparent material")
     principal_axes: tuple[tuple[float, float, float], ...] = Field(
-        description="principal axes of the observed points (rows), largest spread first")
+        description="inertia axes of the carved solid (rows), largest spread first")
     elongation: float = Field(ge=0, description="largest / smallest box dimension")
     duplicate_group: int | None = Field(
         default=None, description="id shared by parts that look identical; null if unique")
@@ -66,6 +68,8 @@ class Interface(Strict):
     depth: float = Field(default=0.0, ge=0, description="feature depth or height, m")
     position: tuple[float, float] = Field(
         default=(0.0, 0.0), description="feature centre on that face, face coordinates, m")
+    count: int = Field(default=1, ge=0,
+                       description="how many such features this face carries (e.g. 4 leg holes)")
     confidence: float = Field(ge=0, le=1)
 
 
@@ -111,8 +115,21 @@ class DossierSet(Strict):
     goal: str | None
     backend: str = Field(description="who filled the semantic stream: 'heuristic' or a VLM spec")
     images_used: bool = True
+    dossiers_used: bool = Field(
+        default=True, description="false in the no-dossiers ablation: dossiers and manual empty")
+    part_ids: list[str] = Field(default_factory=list, description="every observed part id")
     dossiers: list[Dossier]
     manual: ImplicitManual
+    notes: list[str] = Field(default_factory=list,
+                             description="what went wrong, e.g. a VLM answer replaced by rules")
 
     def by_id(self) -> dict[str, Dossier]:
         return {d.part_id: d for d in self.dossiers}
+
+
+
+def schema_json() -> str:
+    """The JSON Schema of :class:`DossierSet`, as committed in ``docs/dossier.schema.json``."""
+    import json
+
+    return json.dumps(DossierSet.model_json_schema(), indent=1) + "\n"
