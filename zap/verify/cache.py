@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 #: Bump when the sweep or search changes, so relations computed by older code are not reused.
-FORMAT = 2
+FORMAT = 3
 
 
 def default_cache_dir() -> Path:

@@ -306,20 +306,34 @@ class Verifier:
         return sorted((next(iter(pair - {i})) for pair, (dist, _) in self._contact_map().items()
                        if i in pair and dist <= self.contact_tolerance), key=natural_key)
 
-    def _axes(self, i: str) -> list[tuple[str, list[MatingAxis]]]:
+    def _axes(self, i: str, both_sides: bool = False) -> list[tuple[str, list[MatingAxis]]]:
         """Mating axes of ``i`` with each partner it touches: snapped variants first, then the
-        free fit (an empty list where the region is flat)."""
-        gi = self._geom(i)
-        snap_to = cube_directions()[:6:2] + principal_axes(gi.vertices)
+        free fit (an empty list where the region is flat).
+
+        With ``both_sides`` the axes fitted on the partner's samples follow: screw
+        candidates of a pair are then symmetric, so a leg that the top can be screwed
+        onto can also be screwed into the top, even where one side's region (a
+        decimated thread) fits its axis a few degrees off.
+        """
         found = []
         for j in self._partners(i):
             reach = 2 * self.contact_tolerance + self.contact(i, j)[1]
-            region = mating_region(gi.samples, cKDTree(self._geom(j).samples.points), reach)
-            points, normals = gi.samples.points[region], gi.samples.normals[region]
-            axis = fit_axis(points, normals)
-            axes = [] if axis is None else snapped(axis, points, normals, snap_to, SNAP_DEGREES)
-            found.append((j, axes + ([axis] if axis is not None else [])))
+            axes = self._region_axes(i, j, reach)
+            if both_sides:
+                axes += self._region_axes(j, i, reach)
+            found.append((j, axes))
         return found
+
+    def _region_axes(self, on: str, near: str, reach: float) -> list[MatingAxis]:
+        """Axes fitted to the samples of ``on`` that lie within ``reach`` of ``near``."""
+        g = self._geom(on)
+        snap_to = cube_directions()[:6:2] + principal_axes(g.vertices)
+        region = mating_region(g.samples, cKDTree(self._geom(near).samples.points), reach)
+        points, normals = g.samples.points[region], g.samples.normals[region]
+        axis = fit_axis(points, normals)
+        if axis is None:
+            return []
+        return snapped(axis, points, normals, snap_to, SNAP_DEGREES) + [axis]
 
     def _translations(self, i: str) -> list[Motion]:
         dirs: list[np.ndarray] = []
@@ -343,7 +357,7 @@ class Verifier:
     def _find_screws(self, i: str) -> None:
         """Search screws where a partner blocks translation both ways along a mating axis."""
         motions = self._motions[i]
-        for j, axes in self._axes(i):
+        for j, axes in self._axes(i, both_sides=True):
             for axis in axes:
                 along = [self._axis_translation(i, sign * axis.direction) for sign in (1.0, -1.0)]
                 if any(t is None or not self._bits(i, j, upto=t + 1) >> t & 1 for t in along):
