@@ -136,7 +136,10 @@ def axis_point(points: np.ndarray, normals: np.ndarray, direction: np.ndarray) -
     lhs = len(m) * np.eye(3) - m.T @ m + np.outer(direction, direction)
     rhs = (x - np.einsum("ij,ij->i", x, m)[:, None] * m).sum(axis=0)
     rhs += direction * (points.mean(axis=0) @ direction)
-    return np.linalg.solve(lhs, rhs)
+    # Least squares, not solve: when every normal in the region points the same way
+    # sideways (a flat face seen as the region) the system is singular; the minimum-norm
+    # point then still lies on the fitted line family and the screw search simply fails.
+    return np.linalg.lstsq(lhs, rhs, rcond=None)[0]
 
 
 def flank_pitch(points: np.ndarray, normals: np.ndarray, direction: np.ndarray,

@@ -1,0 +1,232 @@
+"""Factory families: shaft stacks, bolted flanges, housings with covers, plates on dowels.
+
+Dimensions are millimetres; the thread-bearing families (shaft stacks, flanges,
+housings) use real helical threads from :mod:`zap.bench.suite.fasteners`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from zap.bench.suite.csg import box, cylinder, gear, tube, union
+from zap.bench.suite.design import Design
+from zap.bench.suite.families.common import key, pick, split
+from zap.bench.suite.fasteners import Thread, bolt_down, nut
+
+THROUGH = {"+z": "hole", "-z": "hole"}
+
+
+def shaft_stack(n: int, rng: np.random.Generator) -> Design:
+    """Shafts in blind bores of a housing, gears/bearings/spacers slid on, a nut on each."""
+    if n < 3:
+        raise ValueError(f"family 'shaft_stack' cannot make an assembly of {n} parts")
+    shafts = 1 if n <= 10 else 2 if n <= 20 else 3
+    per_shaft = split(n - 1 - 2 * shafts, shafts, rng)
+    r = float(rng.uniform(5.0, 7.0))
+    r_max = float(rng.uniform(18.0, 24.0))
+    spacing = 2 * r_max + 8.0
+    hb = float(rng.uniform(14.0, 20.0))
+    bore = 0.6 * hb
+    d = Design("shaft_stack", "factory",
+               f"assemble a gearbox stack: {shafts} shaft(s) in the housing with gears, bearings "
+               "and spacers slid on, each retained by a screwed-on nut")
+    xs = [(i - (shafts - 1) / 2) * spacing for i in range(shafts)]
+    housing = box((xs[0] - spacing / 2, -spacing / 2, 0), (xs[-1] + spacing / 2, spacing / 2, hb))
+    housing -= union([cylinder(r, (cx, 0, hb - bore), bore + 1.0) for cx in xs])
+    base = d.add(housing, "housing", "base", {"+z": "blind_hole", "-z": "flat"})
+    kinds = [("gear", "gear"), ("bearing", "ring"), ("spacer", "ring")]
+    for cx, m in zip(xs, per_shaft, strict=True):
+        z = hb
+        items = []
+        for _ in range(m):
+            kind, role = kinds[int(rng.integers(3))]
+            h = float(rng.choice([4.0, 6.0, 8.0])) if kind != "spacer" else 3.0
+            if kind == "gear":
+                ro = float(rng.uniform(0.6, 1.0)) * r_max
+                ro = round(ro, 1)
+                solid = gear(ro - 2.5, ro, max(12, int(ro)), r, (cx, 0, z), h)
+                k = key("gear", ro, h)
+            elif kind == "bearing":
+                solid = tube(2 * r + 4, r, (cx, 0, z), h)
+                k = key("bearing", h)
+            else:
+                solid = tube(r + 3, r, (cx, 0, z), h)
+                k = key("spacer", h)
+            items.append(d.add(solid, kind, role, dict(THROUGH), k))
+            z += h
+        thread = Thread(cx, 0.0, z, 1.6 * r + 2.0, r)
+        shaft = cylinder(r, (cx, 0, hb - bore), z - hb + bore) + thread.solid()
+        s = d.add(shaft, "shaft", "shaft", {"-z": "peg", "+z": "thread"}, key("shaft", z))
+        nt = d.add(nut(thread, z, 1.6 * r), "retaining nut", "nut",
+                   {"+z": "thread", "-z": "thread"}, "nut")
+        below = [base, *items]
+        for lo, hi in zip(below, [*items, nt], strict=True):
+            d.mate(lo, hi)
+        for p in [base, *items, nt]:
+            d.mate(s, p)
+    return d
+
+
+def bolted_flange(n: int, rng: np.random.Generator) -> Design:
+    """Two flanges on a spigot, optional gasket, bolts with nuts (and washers) or into taps."""
+    options = [(tapped, g, w, b) for tapped in (False, True) for g in (0, 1) for w in (0, 1)
+               for b in range(1, 13) if not (tapped and (w or b > 4))
+               and 2 + g + b * (1 if tapped else 2 + w) == n and (b >= 2 or n == 3)]
+    tapped, g, w, b = pick(rng, options, "bolted_flange", n)
+    rb = float(rng.uniform(3.5, 4.5))
+    bolt_circle = max(float(rng.uniform(28.0, 40.0)), b * (3.6 * rb + 5.0) / (2 * np.pi))
+    radius = bolt_circle + 2.6 * rb
+    t1 = float(rng.uniform(14.0, 18.0)) if tapped else float(rng.uniform(9.0, 12.0))
+    tg = 2.5 * g
+    t2 = float(rng.uniform(8.0, 11.0))
+    spigot = 0.45 * bolt_circle
+    top = t1 + tg + t2
+    d = Design("bolted_flange", "factory",
+               f"bolt two flanges together with {b} bolt(s)"
+               + (" screwed into tapped holes" if tapped else " and nuts")
+               + (" over a gasket" if g else ""))
+    phase = float(rng.uniform(0, np.pi))
+    angles = [2 * np.pi * i / b + phase for i in range(b)]
+    pts = [(bolt_circle * np.cos(a), bolt_circle * np.sin(a)) for a in angles]
+    bolts, threads = [], []
+    wash_h, nut_h = 2.0, 1.6 * rb
+    for x, y in pts:
+        if tapped:
+            depth = 0.6 * t1
+            solid, th = bolt_down(x, y, top, rb, tg + t2, depth)
+        else:
+            solid, th = bolt_down(x, y, top, rb, top + wash_h * w, nut_h + 2.0)
+        bolts.append(solid)
+        threads.append(th)
+    holes = [cylinder(rb, (x, y, -1.0), top + 2.0) for x, y in pts]
+    lower = cylinder(radius, (0, 0, 0), t1, segments=32) + cylinder(spigot, (0, 0, t1), tg + t2,
+                                                                   segments=32)
+    lower -= cylinder(0.5 * spigot, (0, 0, -1.0), top + 2.0)
+    if tapped:
+        lower -= union([th.solid() for th in threads])
+    else:
+        lower -= union(holes)
+    lo = d.add(lower, "lower flange", "base", {"+z": "peg", "-z": "hole" if not tapped else "flat"})
+    upper = cylinder(radius, (0, 0, t1 + tg), t2, segments=32) - union(holes)
+    upper -= cylinder(spigot, (0, 0, t1), tg + t2 + 1.0, segments=32)
+    up = d.add(upper, "upper flange", "panel", dict(THROUGH))
+    if g:
+        gasket = (cylinder(radius - 3.0, (0, 0, t1), tg, segments=32) - union(holes)
+                  - cylinder(spigot, (0, 0, t1 - 1), tg + 2, segments=32))
+        gs = d.add(gasket, "gasket", "other", dict(THROUGH))
+        d.mate(lo, gs)
+        d.mate(gs, up)
+    d.mate(lo, up)
+    for solid, th in zip(bolts, threads, strict=True):
+        bt = d.add(solid, "bolt", "fastener", {"-z": "thread", "+z": "flat"}, "bolt")
+        d.mate(bt, lo)
+        d.mate(bt, up)
+        if g:
+            d.mate(bt, gs)
+        if tapped:
+            continue
+        under = lo
+        if w:
+            washer = tube(1.7 * rb, rb, (th.x, th.y, -wash_h), wash_h)
+            ws = d.add(washer, "washer", "ring", dict(THROUGH), "washer")
+            d.mate(ws, lo)
+            d.mate(ws, bt)
+            under = ws
+        nt = d.add(nut(th, -wash_h * w - nut_h, nut_h), "nut", "nut",
+                   {"+z": "thread", "-z": "thread"}, "nut")
+        d.mate(nt, bt)
+        d.mate(nt, under)
+    return d
+
+
+def housing_cover(n: int, rng: np.random.Generator) -> Design:
+    """A pocketed housing holding cartridges in floor sockets, a cover, pins and cap screws."""
+    options = [(s, p, n - 2 - s - p) for s in range(1, 5) for p in (0, 2)
+               if s + p <= 8 and 0 <= n - 2 - s - p <= 12 and (s >= 2 or n <= 4)]
+    screws, pins, contents = pick(rng, options, "housing_cover", n)
+    length, width = float(rng.uniform(90.0, 140.0)), float(rng.uniform(70.0, 100.0))
+    height, wall, floor, tc = float(rng.uniform(40.0, 55.0)), 10.0, 8.0, 6.0
+    d = Design("housing_cover", "factory",
+               f"close a housing: place {contents} cartridge(s) in the pocket, locate the cover"
+               + (" on dowel pins" if pins else "") + f" and fix it with {screws} cap screw(s)")
+    housing = box((-length / 2, -width / 2, 0), (length / 2, width / 2, height))
+    housing -= box((-length / 2 + wall, -width / 2 + wall, floor),
+                   (length / 2 - wall, width / 2 - wall, height + 1))
+    cover = box((-length / 2, -width / 2, height), (length / 2, width / 2, height + tc))
+    hx, hy = length / 2 - wall / 2, width / 2 - wall / 2
+    spots = [(hx, hy), (-hx, -hy), (-hx, hy), (hx, -hy), (0, hy), (0, -hy), (hx, 0), (-hx, 0)]
+    rs = 2.8
+    fixings = []
+    for x, y in spots[:screws]:
+        solid, th = bolt_down(x, y, height + tc, rs, tc, 6.0, hex_head=False)
+        housing -= th.solid()
+        cover -= cylinder(rs, (x, y, height - 1), tc + 2)
+        fixings.append(("cap screw", "fastener", solid, {"-z": "thread", "+z": "flat"}, "screw"))
+    for x, y in spots[8 - pins:]:
+        pin = cylinder(2.5, (x, y, height - 6.0), 10.0)
+        housing -= pin
+        cover -= pin
+        fixings.append(("dowel pin", "pin", pin, {"+z": "peg", "-z": "peg"}, "pin"))
+    cols = max(1, int(np.ceil(np.sqrt(contents * (length / width))))) if contents else 1
+    rows = int(np.ceil(contents / cols)) if contents else 1
+    cell = min((length - 2 * wall) / cols, (width - 2 * wall) / rows)
+    rc = 0.5 * cell - 3.0
+    hc = height - floor - 4.0
+    items = []
+    for i in range(contents):
+        cx = -length / 2 + wall + (i % cols + 0.5) * (length - 2 * wall) / cols
+        cy = -width / 2 + wall + (i // cols + 0.5) * (width - 2 * wall) / rows
+        cart = cylinder(rc, (cx, cy, floor - 3.0), hc + 3.0)
+        housing -= cart
+        items.append(cart)
+    hs = d.add(housing, "housing", "base", {"+z": "socket", "-z": "flat"})
+    cv = d.add(cover, "cover", "cover", {"-z": "flat", "+z": "hole"})
+    d.mate(hs, cv)
+    for name, role, solid, feats, dup in fixings:
+        f = d.add(solid, name, role, feats, dup)
+        d.mate(f, hs)
+        d.mate(f, cv)
+    for cart in items:
+        c = d.add(cart, "cartridge", "body", {"-z": "peg", "+z": "flat"}, "cartridge")
+        d.mate(c, hs)
+    return d
+
+
+def dowel_plates(n: int, rng: np.random.Generator) -> Design:
+    """A stepped stack of plates, each located on the one below by dowel pins."""
+    if n < 3:
+        raise ValueError(f"family 'dowel_plates' cannot make an assembly of {n} parts")
+    layers = int(rng.integers(-(-(n - 1) // 5), (n - 1) // 2 + 1))
+    pins = [c - 1 for c in split(n - 1, layers, rng)]
+    size = float(rng.uniform(120.0, 160.0))
+    shrink = min(float(rng.uniform(6.0, 12.0)), (size / 2 - 25.0) / layers)
+    t = float(rng.uniform(9.0, 13.0))
+    rp = float(rng.uniform(2.5, 3.5))
+    depth = 0.35 * t
+    d = Design("dowel_plates", "factory",
+               f"stack {layers} plate(s) on the base plate, each located by dowel pins")
+    plates = [box((-size / 2, -size / 2, 0), (size / 2, size / 2, t))]
+    pin_sets = []
+    for i, count in enumerate(pins):
+        half = size / 2 - shrink * (i + 1)
+        z = t * (i + 1)
+        plates.append(box((-half, -half, z), (half, half, z + t)))
+        inset = half - 8.0 - 4.0 * (i % 2)
+        corners = [(inset, inset), (-inset, -inset), (-inset, inset), (inset, -inset)]
+        pts = corners[:count]
+        solids = [cylinder(rp, (x, y, z - depth), 2 * depth) for x, y in pts]
+        plates[i] -= union(solids)
+        pin_sets.append(solids)
+    for i in range(len(pins)):
+        plates[i + 1] -= union(pin_sets[i])
+    ids = [d.add(plates[0], "base plate", "base", {"+z": "blind_hole", "-z": "flat"})]
+    for i in range(len(pins)):
+        ids.append(d.add(plates[i + 1], f"plate {i + 1}", "panel",
+                         {"-z": "blind_hole", "+z": "blind_hole" if i + 1 < len(pins) else "flat"}))
+        d.mate(ids[i], ids[i + 1])
+    for i, solids in enumerate(pin_sets):
+        for s in solids:
+            p = d.add(s, "dowel pin", "pin", {"+z": "peg", "-z": "peg"}, key("pin", rp))
+            d.mate(p, ids[i])
+            d.mate(p, ids[i + 1])
+    return d
