@@ -66,8 +66,10 @@ def run_bench(args: argparse.Namespace) -> int:
     if args.limit:
         entries = entries[: args.limit]
     seeds = [int(s) for s in parse_id_list(args.seeds)]
+    # Method-major order: the first method's pass observes and parses each assembly once
+    # (cached), so the workers never observe the same assembly at the same time.
     cases = [Case(assembly=e["path"], method=m, seed=s, budget=args.budget, vlm=args.vlm)
-             for e in entries for m in parse_id_list(args.methods) for s in seeds]
+             for m in parse_id_list(args.methods) for s in seeds for e in entries]
     results = Path(args.out) if args.out else suite / "results.jsonl"
     console.print(f"{len(cases)} cases ({len(entries)} assemblies); "
                   f"{len(read_done(results))} rows already in {results}")

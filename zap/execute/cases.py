@@ -43,9 +43,12 @@ def run_case(case: dict[str, Any]) -> dict[str, Any]:
                         switches=switches)
     r = out.result
     failure = r.failure or {}
+    revalidated = bool(out.revalidation.get("valid") and out.revalidation.get("complete"))
     return {
-        "assembly_name": assembly.name, "n_parts": len(assembly), "success": r.success,
-        "revalidated": bool(out.revalidation.get("valid") and out.revalidation.get("complete")),
+        # Solved means a complete plan that a fresh step-by-step verification accepts.
+        "assembly_name": assembly.name, "n_parts": len(assembly),
+        "success": bool(r.success and revalidated), "planner_success": r.success,
+        "revalidated": revalidated,
         "verifier_calls": r.stats["verifier_calls"], "proposer_calls": r.stats["proposer_calls"],
         "backtracks": r.stats["backtracks"], "wall_time_s": r.stats["wall_time_s"],
         "tokens": r.stats["tokens"], "nodes": r.stats["nodes"],
