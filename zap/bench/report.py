@@ -76,21 +76,26 @@ def ordered_groups(summary: dict[tuple[str, str], Any]) -> list[str]:
     return known + rest + (["all"] if "all" in groups else [])
 
 
+def cell(summary: dict[tuple[str, str], Any], method: str, group: str) -> dict[str, str] | None:
+    """The texts of one table cell (PSR, solved/cases, median calls, CI), or None if empty."""
+    s = summary.get((method, group))
+    if s is None:
+        return None
+    calls = "-" if s["median_calls"] is None else f"{s['median_calls']:g}"
+    return {"psr": f"{s['psr']:.1f}", "count": f"{s['solved']}/{s['n']}", "calls": calls,
+            "ci": f"{s['ci'][0]:.0f}-{s['ci'][1]:.0f}"}
+
+
 def markdown_table(summary: dict[tuple[str, str], Any], title: str) -> str:
     methods = sorted({m for m, _ in summary})
     groups = ordered_groups(summary)
     lines = [f"### {title}", "", "| method | " + " | ".join(groups) + " |",
              "|---|" + "---:|" * len(groups)]
     for m in methods:
-        cells = []
-        for g in groups:
-            s = summary.get((m, g))
-            if s is None:
-                cells.append("-")
-                continue
-            calls = "-" if s["median_calls"] is None else f"{s['median_calls']:g}"
-            cells.append(f"{s['psr']:.1f} ({s['solved']}/{s['n']}, calls {calls})")
-        lines.append(f"| {m} | " + " | ".join(cells) + " |")
+        cells = [cell(summary, m, g) for g in groups]
+        lines.append(f"| {m} | " + " | ".join(
+            "-" if c is None else f"{c['psr']} ({c['count']}, calls {c['calls']})"
+            for c in cells) + " |")
     lines.append("")
     lines.append("Cells: PSR % (solved/cases, median verifier calls over solved cases).")
     return "\n".join(lines)
@@ -102,16 +107,12 @@ def html_table(summary: dict[tuple[str, str], Any], title: str) -> str:
     head = "".join(f"<th>{html.escape(g)}</th>" for g in groups)
     rows = []
     for m in methods:
-        cells = []
-        for g in groups:
-            s = summary.get((m, g))
-            if s is None:
-                cells.append("<td>-</td>")
-                continue
-            calls = "-" if s["median_calls"] is None else f"{s['median_calls']:g}"
-            cells.append(f"<td title='95% CI {s['ci'][0]:.0f}-{s['ci'][1]:.0f}'><b>{s['psr']:.1f}</b>"
-                         f"<br><small>{s['solved']}/{s['n']}, calls {calls}</small></td>")
-        rows.append(f"<tr><th>{html.escape(m)}</th>{''.join(cells)}</tr>")
+        cells = [cell(summary, m, g) for g in groups]
+        tds = "".join(
+            "<td>-</td>" if c is None else
+            f"<td title='95% CI {c['ci']}'><b>{c['psr']}</b><br><small>{c['count']}, "
+            f"calls {c['calls']}</small></td>" for c in cells)
+        rows.append(f"<tr><th>{html.escape(m)}</th>{tds}</tr>")
     return (f"<h3>{html.escape(title)}</h3><table border=1 cellpadding=4 "
             f"style='border-collapse:collapse'><tr><th>method</th>{head}</tr>{''.join(rows)}</table>")
 
