@@ -63,7 +63,7 @@ def execute(case_fn: str, case: dict[str, Any]) -> dict[str, Any]:
         row = dict(resolve(case_fn)(case))
     except Exception as exc:  # a crash is a result too: it counts as a failure
         row = {"success": False, "error": f"{exc.__class__.__name__}: {exc}",
-               "traceback": traceback.format_exc(limit=5)}
+               "traceback": traceback.format_exc()[-4000:]}
     row.setdefault("wall_time_s", time.perf_counter() - start)
     return row
 

@@ -81,7 +81,9 @@ def _frame(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     try:
         to_origin, _ = trimesh.bounds.oriented_bounds(points, angle_digits=2)
         axes = np.asarray(to_origin[:3, :3], dtype=float)  # rows: box axes in the table frame
-    except (ValueError, IndexError):  # flat or degenerate hull: principal axes instead
+    # Flat or degenerate hull: principal axes instead. trimesh 5.2 raises TypeError when no
+    # candidate box has a finite volume (every hull face degenerate).
+    except (ValueError, IndexError, TypeError):
         centred = points - points.mean(axis=0)
         axes = np.linalg.eigh(centred.T @ centred)[1].T
     local = points @ axes.T
