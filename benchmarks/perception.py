@@ -1,10 +1,14 @@
 """Perception figures: time per scene vs number of parts, segmentation quality, spacing curve.
 
     .venv/bin/python benchmarks/perception.py [--quick] [--sections time,real,noise,spacing,poses]
+    .venv/bin/python benchmarks/perception.py --survey [--families bookcase,chest] [--seeds 2] [--noise]
 
 Prints tables; nothing is asserted. Scenes are seeded assemblies of manifold3d
 primitives (``zap.perception.synthetic``) and the real assemblies in
-``../shared/data/real``.
+``../shared/data/real``. ``--survey`` runs ``observe`` over the procedural suite
+(``zap.bench.suite``): every family at its smallest size, 9, 16 and its largest
+(at most 30) parts, and lists every scene with a missed, merged, split or unmatched part,
+since any one of those makes the planner fail that assembly.
 """
 
 from __future__ import annotations
@@ -22,6 +26,7 @@ from rich.console import Console
 from rich.table import Table
 
 from zap.assembly import Assembly, load_assembly
+from zap.errors import ZapError
 from zap.perception import (
     DepthNoise,
     ObserveConfig,
@@ -127,12 +132,14 @@ def section_spacing(quick: bool) -> None:
     scenes = real_assemblies()[:3 if quick else None]
     scenes += [primitive_assembly(15, seed=200 + s) for s in range(1 if quick else 3)]
     table = Table(title=f"failure curve: segmentation vs spacing ({len(scenes)} scenes, "
-                        "min_gap 0, no noise)")
+                        "min_gap 0, no cap, no noise)")
     for col in ("spacing", "median gap mm", "mIoU mean", "mIoU worst", "merged parts",
                 "split", "missed", "assoc err"):
         table.add_column(col, justify="right")
     for spacing in (0.5, 0.3, 0.2, 0.1, 0.05, 0.03, 0.02, 0.01, 0.0):
-        config = ObserveConfig(staging=StagingConfig(spacing=spacing, min_gap=0.0))
+        # no floor and no cap, so that spacing alone sets the gap
+        config = ObserveConfig(staging=StagingConfig(spacing=spacing, min_gap=0.0, max_gap=np.inf,
+                                                     scale_gap=0.0))
         rows = [timed_scene(a, config) for a in scenes]
         table.add_row(f"{spacing:g}", f"{np.median([r['gap'] for r in rows]) * 1000:.1f}",
                       f"{np.mean([r['miou_mean'] for r in rows]):.3f}",
@@ -175,11 +182,79 @@ def section_poses() -> None:
     console.print(table)
 
 
+def survey_sizes(lo: int, hi: int) -> list[int]:
+    return sorted({n for n in (lo, 9, 16, min(hi, 30)) if lo <= n <= hi})
+
+
+def section_survey(families: list[str], seeds: int, noise: bool) -> None:
+    """Per family: how many parts ``observe`` misses, merges, splits or leaves unmatched."""
+    from zap.bench.suite import FAMILIES, generate  # a higher layer, only for this benchmark
+
+    config = ObserveConfig(render=RenderConfig(noise=DepthNoise() if noise else None))
+    table = Table(title=f"procedural suite: observe() at the default settings, seeds 0-{seeds - 1}, "
+                        f"depth noise {'on' if noise else 'off'}")
+    for col in ("family", "sizes", "scenes", "parts", "missed", "merged", "split", "unmatched",
+                "assoc err", "scenes failed", "mIoU mean", "mIoU worst", "height cut mm",
+                "observe wall s"):
+        table.add_column(col, justify="right")
+    failures = []
+    for name in families:
+        fam = FAMILIES[name]
+        sizes = survey_sizes(fam.min_parts, fam.max_parts)
+        rows = []
+        for n in sizes:
+            for seed in range(seeds):
+                try:
+                    assembly = generate(name, n, seed)
+                except (ValueError, ZapError) as exc:  # the suite is still being polished
+                    failures.append(f"{name} {n} parts seed {seed}: generate failed ({exc})")
+                    continue
+                with tempfile.TemporaryDirectory() as tmp:
+                    start = time.perf_counter()
+                    seg = observe(assembly, tmp, config).segmentation
+                    seg["wall"] = time.perf_counter() - start
+                rows.append(seg)
+                assoc = seg["association"]
+                if assoc["errors"] or seg["merged"] or seg["split"] or seg["missed"]:
+                    failures.append(f"{assembly.name}: missed {seg['missed']}, merged "
+                                    f"{seg['merged']}, split {seg['split']}, unmatched "
+                                    f"{assoc['unmatched']}, unseen {assoc['unseen_parts']}, "
+                                    f"wrong {assoc['wrong_id']}, ambiguous {assoc['ambiguous']}")
+        total = {k: sum(r[k] for r in rows) for k in ("parts", "missed", "merged", "split")}
+        cuts = [r["height_threshold_m"] * 1000 for r in rows]
+        failed = sum(bool(r["association"]["errors"] or r["merged"] or r["split"] or r["missed"])
+                     for r in rows)
+        table.add_row(name, ",".join(map(str, sizes)), str(len(rows)), str(total["parts"]),
+                      str(total["missed"]), str(total["merged"]), str(total["split"]),
+                      str(sum(len(r["association"]["unmatched"]) for r in rows)),
+                      str(sum(r["association"]["errors"] for r in rows)), str(failed),
+                      f"{np.mean([r['miou_mean'] for r in rows]):.3f}",
+                      f"{min(r['miou_mean'] for r in rows):.3f}",
+                      f"{min(cuts):.1f}-{max(cuts):.1f}",
+                      f"{np.mean([r['wall'] for r in rows]):.1f}")
+        if not rows:
+            continue
+    console.print(table)
+    for line in failures:
+        console.print(line)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer scenes")
     parser.add_argument("--sections", default="time,real,noise,spacing,poses")
+    parser.add_argument("--survey", action="store_true",
+                        help="only the procedural-suite survey (zap.bench.suite)")
+    parser.add_argument("--families", default=None, help="survey: comma-separated families")
+    parser.add_argument("--seeds", type=int, default=2, help="survey: seeds per size")
+    parser.add_argument("--noise", action="store_true", help="survey: D435-like depth noise")
     args = parser.parse_args()
+    if args.survey:
+        from zap.bench.suite import FAMILIES
+
+        section_survey(args.families.split(",") if args.families else list(FAMILIES), args.seeds,
+                       args.noise)
+        return
     wanted = args.sections.split(",")
     if "poses" in wanted:
         section_poses()

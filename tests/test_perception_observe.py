@@ -152,7 +152,7 @@ def test_generated_assembly_meets_the_quality_bar(tmp_path, noise):
 
 def test_touching_parts_are_reported_merged(tmp_path):
     assembly = primitive_assembly(8, seed=7)
-    obs = observe(assembly, tmp_path, ObserveConfig(staging=StagingConfig(spacing=0, min_gap=0)))
+    obs = observe(assembly, tmp_path, ObserveConfig(staging=StagingConfig(spacing=0, min_gap=0, scale_gap=0)))
     seg = obs.segmentation
     assert seg["merged"] >= 2 and seg["clusters"] < len(assembly)
     assert seg["association"]["errors"] > 0

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy import ndimage
-from scipy.spatial import ConvexHull, Delaunay, QhullError, cKDTree
+from scipy.spatial import ConvexHull, QhullError, cKDTree
 
 from zap.errors import ZapError
 from zap.perception.camera import CameraRig
@@ -35,7 +35,9 @@ class SegmentConfig:
     part (the shoulder between a leg and its thread), the pieces come apart: a
     component joins one at least twice its size (``absorb_share``) within
     ``absorb_radius``, which must stay below the staging gap (2 cm by default).
-    Components with fewer than ``min_points`` points left over are noise.
+    Components with fewer than ``min_points`` points left over are noise, unless
+    at least two views saw ``min_view_points`` of them each and they rise to twice
+    the height cut (a small part far away).
     Parts lie apart on the table, never on or under each other, so a component
     whose points lie mostly inside a larger one's footprint (the convex hull of
     its points seen from above) is part of it: a brace seen through a frame.
@@ -49,6 +51,7 @@ class SegmentConfig:
     plane_max_tilt_deg: float = 10.0
     ransac_iterations: int = 300
     min_points: int = 40
+    min_view_points: int = 3
     absorb_radius: float = 0.008
     absorb_share: float = 0.5
     min_voxel: float = 0.002
@@ -72,7 +75,11 @@ def fit_table_plane(points: np.ndarray, cfg: SegmentConfig) -> tuple[np.ndarray,
 
     Only planes within ``plane_max_tilt_deg`` of horizontal and ``plane_max_offset``
     of z = 0 are candidates, so the flat top of a big part lying on the table can
-    never win over the table itself.
+    never win over the table itself. The least-squares refit runs three times with
+    the inlier band narrowed to 4 sigma of the last fit: the first band
+    (``plane_tolerance``, 4 mm) can take in the top of a 6 mm back panel, which
+    tilts the plane by a millimetre across the layout and triples sigma, and so
+    the height cut, until the next thin panel is cut away.
     """
     rng = np.random.default_rng(cfg.seed)
     sample = points[rng.choice(len(points), min(len(points), 20000), replace=False)]
@@ -96,13 +103,16 @@ def fit_table_plane(points: np.ndarray, cfg: SegmentConfig) -> tuple[np.ndarray,
                            "at z = 0) and make sure the table is in view")
     best = int(np.argmax(counts))
     normal, d = normals[best], float(offsets[best])
-    inliers = points[np.abs(points @ normal + d) < cfg.plane_tolerance]
-    centre = inliers.mean(axis=0)
-    normal = np.linalg.eigh(np.cov((inliers - centre).T))[1][:, 0]  # least-variance axis
-    normal *= np.sign(normal[2])
-    d = -float(normal @ centre)
-    resid = inliers @ normal + d
-    sigma = 1.4826 * float(np.median(np.abs(resid - np.median(resid))))
+    band = cfg.plane_tolerance
+    for _ in range(3):
+        inliers = points[np.abs(points @ normal + d) < band]
+        centre = inliers.mean(axis=0)
+        normal = np.linalg.eigh(np.cov((inliers - centre).T))[1][:, 0]  # least-variance axis
+        normal *= np.sign(normal[2])
+        d = -float(normal @ centre)
+        resid = inliers @ normal + d
+        sigma = 1.4826 * float(np.median(np.abs(resid - np.median(resid))))
+        band = min(band, max(4 * sigma, cfg.min_height))
     return np.append(normal, d), sigma
 
 
@@ -134,8 +144,12 @@ def absorb_fragments(points: np.ndarray, comp: np.ndarray, radius: float, share:
                      cell: float) -> np.ndarray:
     """Join each component to a component at least 1/``share`` times its size within ``radius``.
 
-    Components are visited smallest first; distances are measured between their
-    points thinned to one per ``cell``, which is exact to within one cell.
+    Distances are measured in the table plane (x, y) only: parts lie apart and
+    never on one another, so height never separates two parts, while an unseen
+    riser does cut a part in two one above the other (the low step of a puzzle
+    piece, a leg's tenon) with 10-12 mm between the pieces in 3D and 3-6 mm in
+    plan. Components are visited smallest first; distances are measured between
+    their points thinned to one per ``cell``, which is exact to within one cell.
     """
     sizes = np.bincount(comp).astype(float)
     sizes[0] = 0
@@ -143,7 +157,7 @@ def absorb_fragments(points: np.ndarray, comp: np.ndarray, radius: float, share:
     order = [int(k) for k in np.argsort(sizes, kind="stable") if sizes[k] > 0]
     reps, boxes, trees = {}, {}, {}
     for k in order:
-        pts = points[members[k]]
+        pts = points[members[k], :2]
         _, first = np.unique(np.floor(pts / cell).astype(np.int64), axis=0, return_index=True)
         reps[k] = pts[first]
         boxes[k] = (reps[k].min(axis=0) - radius, reps[k].max(axis=0) + radius)
@@ -169,14 +183,19 @@ def absorb_fragments(points: np.ndarray, comp: np.ndarray, radius: float, share:
     return lookup[comp]
 
 
-def merge_enclosed(points: np.ndarray, comp: np.ndarray) -> np.ndarray:
-    """Merge each component whose points lie mostly in a larger one's top-view convex hull."""
+def merge_enclosed(points: np.ndarray, comp: np.ndarray, margin: float) -> np.ndarray:
+    """Merge each component whose points lie mostly in a larger one's top-view convex hull.
+
+    The hull is grown by ``margin``: a face seen edge-on (a side camera grazing a
+    box's back wall) leaves sparse, disconnected points exactly on the hull's
+    boundary, where an exact inside test gives a coin toss.
+    """
     sizes = np.bincount(comp)
     members = np.split(np.argsort(comp, kind="stable"), np.cumsum(sizes)[:-1])
     order = [int(k) for k in np.argsort(-sizes, kind="stable") if k > 0 and sizes[k] > 0]
     sample = {k: points[members[k][:: max(1, sizes[k] // 2000)], :2] for k in order}
-    boxes = {k: (v.min(axis=0), v.max(axis=0)) for k, v in sample.items()}
-    hulls: dict[int, Delaunay] = {}
+    boxes = {k: (v.min(axis=0) - margin, v.max(axis=0) + margin) for k, v in sample.items()}
+    hulls: dict[int, np.ndarray] = {}
     lookup = np.arange(len(sizes))
     for i, small in enumerate(order):
         centre = sample[small].mean(axis=0)
@@ -186,13 +205,35 @@ def merge_enclosed(points: np.ndarray, comp: np.ndarray) -> np.ndarray:
                 continue
             if big not in hulls:
                 try:
-                    hulls[big] = Delaunay(sample[big][ConvexHull(sample[big]).vertices])
+                    hulls[big] = ConvexHull(sample[big]).equations  # unit outward normals, offset
                 except (QhullError, ValueError):  # a flat sliver encloses nothing
                     continue
-            if np.mean(hulls[big].find_simplex(sample[small]) >= 0) >= 0.5:
+            facets = hulls[big]
+            inside = np.all(sample[small] @ facets[:, :2].T + facets[:, 2] <= margin, axis=1)
+            if np.mean(inside) >= 0.5:
                 lookup[small] = lookup[big]
                 break
     return lookup[comp]
+
+
+def real_components(comp: np.ndarray, view_of: np.ndarray, height: np.ndarray, threshold: float,
+                    cfg: SegmentConfig) -> np.ndarray:
+    """Component labels that are objects: ``min_points`` points, or a small, seen part.
+
+    A dowel at the far end of a bookcase layout shows only 10-30 pixels, under
+    ``min_points``. What tells it from stray grazing hits is that two cameras see
+    it (``min_view_points`` each); what tells it from specks of depth noise that
+    two views happen to share is that it rises to twice the height cut, some 8
+    sigma of the table's noise, where noise never reaches.
+    """
+    n_comp = int(comp.max()) + 1
+    per_view = np.zeros((n_comp, int(view_of.max(initial=0)) + 1), dtype=int)
+    np.add.at(per_view, (comp, view_of), 1)
+    per_view[0] = 0
+    top = np.zeros(n_comp)
+    np.maximum.at(top, comp, height)
+    seen = ((per_view >= cfg.min_view_points).sum(axis=1) >= 2) & (top >= 2 * threshold)
+    return np.flatnonzero((per_view.sum(axis=1) >= cfg.min_points) | seen)
 
 
 def fill_holes(labels: np.ndarray, depth: np.ndarray, radius: int) -> np.ndarray:
@@ -229,13 +270,12 @@ def segment(rig: CameraRig, depths: dict[str, np.ndarray],
         return Segmentation(plane, voxel, threshold, empty, [])
     comp, voxel = cluster_points(fused, voxel)
     comp = absorb_fragments(fused, comp, cfg.absorb_radius, cfg.absorb_share, voxel)
-    comp = merge_enclosed(fused, comp)
-    sizes = np.bincount(comp)
-    sizes[0] = 0
-    kept = np.flatnonzero(sizes >= cfg.min_points)
+    comp = merge_enclosed(fused, comp, voxel)
+    view_of = np.repeat(np.arange(len(views)), [len(above_idx[v]) for v in views])
+    kept = real_components(comp, view_of, fused @ plane[:3] + plane[3], threshold, cfg)
     centroids = np.array([fused[comp == k].mean(axis=0) for k in kept]).reshape(-1, 3)
     kept = kept[np.lexsort((centroids[:, 1], centroids[:, 0]))] if len(kept) else kept
-    relabel = np.zeros(len(sizes), dtype=np.uint16)
+    relabel = np.zeros(int(comp.max()) + 1, dtype=np.uint16)
     relabel[kept] = np.arange(1, len(kept) + 1)
     point_labels = relabel[comp]
     labels, start = {}, 0

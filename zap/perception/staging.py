@@ -26,18 +26,28 @@ class StagingConfig:
     """Layout parameters.
 
     ``spacing`` is the gap between neighbouring footprints as a fraction of the
-    median part footprint (its longer side), never less than ``min_gap`` metres;
-    the failure curve in ``docs/perception.md`` sweeps it. ``aspect`` is the
-    width/depth ratio the rows aim for, 4:3 like the camera images.
+    median part footprint (its longer side), clipped to ``min_gap`` .. ``max_gap``
+    metres; the failure curve in ``docs/perception.md`` sweeps it. The cap exists
+    because the cameras frame the whole layout at a fixed resolution: a kit of
+    big panels and a few dowels would otherwise be laid 30 cm apart and the
+    dowels shrink to a handful of pixels. The gap is also never below
+    ``scale_gap`` x the layout's longer side: segmentation works on voxels of
+    about 2.5 pixels, and a pixel covers more table the larger the layout, so a
+    fixed gap that separates a lamp's parts merges a bookcase's shelves (2 %
+    keeps the gap at about 3 voxels). ``aspect`` is the width/depth ratio the
+    rows aim for, 4:3 like the camera images.
     """
 
     spacing: float = 0.5
     min_gap: float = 0.02
+    max_gap: float = 0.05
+    scale_gap: float = 0.02
     aspect: float = 4 / 3
 
     def __post_init__(self) -> None:
-        if self.spacing < 0 or self.min_gap < 0 or self.aspect <= 0:
-            raise ZapError(f"staging needs spacing >= 0, min_gap >= 0, aspect > 0, got {self}",
+        if min(self.spacing, self.min_gap, self.max_gap, self.scale_gap) < 0 or self.aspect <= 0:
+            raise ZapError(f"staging needs spacing, min_gap, max_gap, scale_gap >= 0 and "
+                           f"aspect > 0, got {self}",
                            fix="pass non-negative spacing, e.g. --spacing 0.5")
 
 
@@ -102,39 +112,81 @@ def resting_pose(mesh: trimesh.Trimesh) -> tuple[np.ndarray, float]:
     return pose, prob
 
 
-def shelf_rows(cells: np.ndarray, order: np.ndarray, width: float) -> tuple[np.ndarray, float]:
-    """Centres of ``cells`` (N, 2) filled into rows no wider than ``width``, and the total depth."""
-    centres = np.zeros_like(cells)
-    x = y = row_depth = 0.0
+def shelf_rows(cells: np.ndarray, order: np.ndarray, width: float) -> list[list[int]]:
+    """Indices of ``cells`` (N, 2) filled in ``order`` into rows no wider than ``width``."""
+    rows: list[list[int]] = [[]]
+    x = 0.0
     for i in order:
-        w, d = cells[i]
-        if x > 0 and x + w > width:
-            y += row_depth
-            x = row_depth = 0.0
-        centres[i] = [x + w / 2, y + d / 2]  # first row nearest the front camera (on -y)
-        x += w
-        row_depth = max(row_depth, d)
-    return centres, y + row_depth
+        if rows[-1] and x + cells[i, 0] > width:
+            rows.append([])
+            x = 0.0
+        rows[-1].append(int(i))
+        x += cells[i, 0]
+    return rows
 
 
-def row_layout(sizes: np.ndarray, gap: float, aspect: float) -> np.ndarray:
+def place_rows(cells: np.ndarray, rows: list[list[int]], heights: np.ndarray) -> np.ndarray:
+    """Centres (N, 2) of the rows' cells, arranged like a class photo for the cameras.
+
+    The front and top cameras stand on -y and the side camera on +x, so the rows
+    go front to back by their tallest part and each row runs from its tallest part
+    (at -x) to its lowest (at +x): a carcass never hides the dowels behind it.
+    """
+    centres = np.zeros_like(cells)
+    y = 0.0
+    for row in sorted(rows, key=lambda r: float(heights[r].max())):
+        depth = float(cells[row, 1].max())
+        x = 0.0
+        for i in sorted(row, key=lambda i: -float(heights[i])):
+            centres[i] = [x + cells[i, 0] / 2, y + depth / 2]
+            x += cells[i, 0]
+        y += depth
+    return centres
+
+
+def row_layout(sizes: np.ndarray, heights: np.ndarray, gap: float, aspect: float) -> np.ndarray:
     """Centres (N, 2) of footprints ``sizes`` (N, 2) packed in rows, the whole centred on 0.
 
     Shelf packing, deepest footprints first so each row is evenly deep; of all row
     widths that start a new row at some part, the one whose layout's width/depth
     ratio is nearest ``aspect`` wins (the cameras then see the parts biggest).
+    Only then are rows and parts within rows reordered by height (:func:`place_rows`),
+    which keeps the layout's extent.
     """
     cells = sizes + gap
     order = np.argsort(-cells[:, 1], kind="stable")
     best, best_score = None, np.inf
     for width in np.unique(np.cumsum(cells[order, 0])):
-        centres, depth = shelf_rows(cells, order, float(width) + 1e-9)
-        lo = (centres - cells / 2).min(axis=0)
-        hi = (centres + cells / 2).max(axis=0)
-        score = abs(np.log((hi[0] - lo[0]) / depth / aspect))
+        rows = shelf_rows(cells, order, float(width) + 1e-9)
+        extent = np.array([max(cells[r, 0].sum() for r in rows),
+                           sum(cells[r, 1].max() for r in rows)])
+        score = abs(np.log(extent[0] / extent[1] / aspect))
         if score < best_score:
-            best, best_score = centres - (lo + hi) / 2, score
-    return best
+            best, best_score = rows, score
+    centres = place_rows(cells, best, heights)
+    lo = (centres - cells / 2).min(axis=0)
+    hi = (centres + cells / 2).max(axis=0)
+    return centres - (lo + hi) / 2
+
+
+def layout_gap(sizes: np.ndarray, heights: np.ndarray, cfg: StagingConfig) -> tuple[float, np.ndarray]:
+    """The gap and the centres of a layout whose gap is at least ``scale_gap`` of its size.
+
+    A wider gap makes a wider layout, so the gap is raised to the floor of the
+    layout it produces until it holds; it settles within a few rounds because
+    the layout grows by only a few gaps per row.
+    """
+    gap = cfg.spacing * float(np.median(sizes.max(axis=1)))
+    gap = min(max(cfg.min_gap, gap), max(cfg.min_gap, cfg.max_gap))
+    centres = row_layout(sizes, heights, gap, cfg.aspect)
+    for _ in range(10):
+        extent = (centres + sizes / 2).max(axis=0) - (centres - sizes / 2).min(axis=0)
+        floor = cfg.scale_gap * float(extent.max())
+        if gap >= floor - 1e-9:
+            break
+        gap = floor
+        centres = row_layout(sizes, heights, gap, cfg.aspect)
+    return gap, centres
 
 
 def stage(assembly: Assembly, config: StagingConfig | None = None) -> StagedScene:
@@ -147,8 +199,7 @@ def stage(assembly: Assembly, config: StagingConfig | None = None) -> StagedScen
         probs.append(prob)
         meshes.append(part.mesh.copy().apply_transform(pose))
     sizes = np.array([m.extents[:2] for m in meshes])
-    gap = max(cfg.min_gap, cfg.spacing * float(np.median(sizes.max(axis=1))))
-    centres = row_layout(sizes, gap, cfg.aspect)
+    gap, centres = layout_gap(sizes, np.array([m.extents[2] for m in meshes]), cfg)
     parts = []
     for i, (pid, mesh) in enumerate(zip(assembly.ids, meshes, strict=True)):
         box = mesh.bounds
