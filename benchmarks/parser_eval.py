@@ -12,9 +12,17 @@ Metrics, per category and overall:
 * interface precision/recall per feature type over (part, side) pairs;
 * duplicate groups: pairwise precision/recall of "same group" and the share of
   true groups reproduced exactly;
-* box-dimension error: |measured - true| / true per oriented-box dimension.
+* box-dimension error: |measured - true| / true per oriented-box dimension;
+* base choice: the share of assemblies whose ``candidate_base`` is the generator's
+  declared ``base_part`` or another part labelled ``base``/``body`` ("ok"), and the share
+  where it is exactly the declared one ("exact");
+* the real FurnitureBench kits (``--real``): the candidate base against their ``base_part``.
 
-Usage: ``python benchmarks/parser_eval.py [--per-family 3] [--sizes 4,8,14] [--out FILE]``.
+Observations are cached under ``--cache`` (one folder per assembly, reused when present),
+so rerunning after a parser change costs only the parsing.
+
+Usage: ``python benchmarks/parser_eval.py [--per-family 1] [--sizes 4,9] [--cache DIR]
+[--real lamp,chair] [--out FILE]``.
 """
 
 from __future__ import annotations
@@ -30,11 +38,13 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from zap.assembly import Assembly
-from zap.bench.suite.families import FAMILIES
+from zap.assembly import Assembly, load_assembly
+from zap.bench.suite import FAMILIES, generate
 from zap.parser import FEATURES, DossierSet, parse
 from zap.perception import observe
 
+REAL = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "real"
+BASE_ROLES = ("base", "body")
 SIDES = {"+x": (1, 0, 0), "-x": (-1, 0, 0), "+y": (0, 1, 0), "-y": (0, -1, 0),
          "+z": (0, 0, 1), "-z": (0, 0, -1)}
 
@@ -56,6 +66,8 @@ class Tally:
     groups: int = 0
     groups_exact: int = 0
     dim_errors: list = field(default_factory=list)
+    base_ok: int = 0
+    base_exact: int = 0
     assemblies: int = 0
     seconds: float = 0.0
 
@@ -77,6 +89,10 @@ def score(assembly: Assembly, ds: DossierSet, twin: dict, tally: Tally) -> None:
     truth = assembly.metadata["ground_truth"]
     by_id = ds.by_id()
     tally.assemblies += 1
+    chosen = ds.manual.relations.candidate_base
+    tally.base_exact += chosen == assembly.base_part
+    tally.base_ok += chosen == assembly.base_part or (
+        chosen in truth and truth[chosen]["role"] in BASE_ROLES)
     for pid, gt in truth.items():
         tally.parts += 1
         d = by_id.get(pid)
@@ -128,8 +144,9 @@ def report(tallies: dict[str, Tally], backend: str) -> str:
     """Markdown tables: one summary row per category, then per-feature precision/recall."""
     lines = [f"Backend `{backend}`.", "",
              "| category | assemblies | parts | missed | role acc % | dup pair P % | dup pair R % "
-             "| groups exact % | box dim err % (median / mean) | s per assembly |",
-             "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+             "| groups exact % | box dim err % (median / mean) | base ok % | base exact % "
+             "| parse s per assembly |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for cat, t in tallies.items():
         errs = np.array(t.dim_errors) if t.dim_errors else np.zeros(1)
         lines.append(
@@ -137,6 +154,7 @@ def report(tallies: dict[str, Tally], backend: str) -> str:
             f"{_ratio(t.roles_right, t.parts)} | {_ratio(t.pair_tp, t.pair_tp + t.pair_fp)} | "
             f"{_ratio(t.pair_tp, t.pair_tp + t.pair_fn)} | {_ratio(t.groups_exact, t.groups)} | "
             f"{100 * np.median(errs):.1f} / {100 * errs.mean():.1f} | "
+            f"{_ratio(t.base_ok, t.assemblies)} | {_ratio(t.base_exact, t.assemblies)} | "
             f"{t.seconds / max(t.assemblies, 1):.1f} |")
     lines += ["", "Interface precision / recall per feature type (%, (part, side) pairs; "
               "support = labelled sides):", "",
@@ -157,12 +175,36 @@ def report(tallies: dict[str, Tally], backend: str) -> str:
     return "\n".join(lines)
 
 
+def observed(asm: Assembly, folder: Path) -> Path:
+    """The assembly's observation folder, observed now unless the cache already has it."""
+    if not (folder / "observations.json").exists():
+        observe(asm, folder)
+    return folder
+
+
+def real_report(names: list[str], cache: Path, backend: str) -> str:
+    """Candidate base against the declared base part of each real kit."""
+    lines = ["| real kit | parts | candidate base | declared base | right | roles (id: role) |",
+             "|---|---:|---:|---:|---|---|"]
+    for name in names:
+        asm = load_assembly(REAL / name)
+        ds = parse(observed(asm, cache / f"real-{name}"), backend=backend)
+        chosen = ds.manual.relations.candidate_base
+        roles = ", ".join(f"{d.part_id}: {d.sem_sum.role}" for d in ds.dossiers)
+        lines.append(f"| {name} | {len(asm)} | {chosen} | {asm.base_part} | "
+                     f"{'yes' if chosen == asm.base_part else 'no'} | {roles} |")
+    return "\n".join(lines)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--per-family", type=int, default=2, help="assemblies per family and size")
-    ap.add_argument("--sizes", default="4,8,14", help="part counts to generate")
+    ap.add_argument("--per-family", type=int, default=1, help="assemblies per family and size")
+    ap.add_argument("--sizes", default="4,9", help="part counts to generate")
     ap.add_argument("--families", default=",".join(FAMILIES))
+    ap.add_argument("--real", default="lamp,chair", help="real kits to check the base on ('' none)")
     ap.add_argument("--vlm", default="heuristic")
+    ap.add_argument("--cache", type=Path, default=None,
+                    help="keep observations here and reuse them (default: a temporary folder)")
     ap.add_argument("--out", type=Path, default=None, help="also write the markdown here")
     ap.add_argument("--json", type=Path, default=None, help="per-assembly records")
     args = ap.parse_args()
@@ -170,6 +212,7 @@ def main() -> None:
     tallies: dict[str, Tally] = {"all": Tally()}
     records = []
     with tempfile.TemporaryDirectory() as tmp:
+        cache = args.cache or Path(tmp)
         for fam_name in args.families.split(","):
             fam = FAMILIES[fam_name]
             for n in sizes:
@@ -177,15 +220,13 @@ def main() -> None:
                     continue
                 for k in range(args.per_family):
                     seed = 1000 * k + n
+                    name = f"{fam_name}-{n}-{k}"
                     try:
-                        design = fam.build(n, np.random.default_rng(seed))
+                        asm = generate(fam_name, n, seed, name)
                     except ValueError:
                         continue
-                    name = f"{fam_name}-{n}-{k}"
-                    asm = design.finish(name, seed)
+                    out = observed(asm, cache / name)
                     t0 = time.perf_counter()
-                    out = Path(tmp) / name
-                    observe(asm, out)
                     ds = parse(out, backend=args.vlm)
                     dt = time.perf_counter() - t0
                     twin = json.loads((out / "twin.json").read_text())
@@ -193,9 +234,16 @@ def main() -> None:
                         tally = tallies.setdefault(cat, Tally())
                         score(asm, ds, twin, tally)
                         tally.seconds += dt
-                    records.append({"assembly": name, "parts": len(asm), "seconds": dt})
-                    print(f"{name}: {len(asm)} parts, {dt:.1f} s", flush=True)
-    text = report(tallies, args.vlm)
+                    truth = asm.metadata["ground_truth"]
+                    chosen = ds.manual.relations.candidate_base
+                    records.append({"assembly": name, "parts": len(asm), "seconds": dt,
+                                    "base": asm.base_part, "candidate_base": chosen,
+                                    "candidate_role": truth.get(chosen, {}).get("role")})
+                    print(f"{name}: {len(asm)} parts, {dt:.1f} s, base {asm.base_part}, "
+                          f"chose {chosen} ({records[-1]['candidate_role']})", flush=True)
+        text = report(tallies, args.vlm)
+        if args.real:
+            text += "\n\n" + real_report(args.real.split(","), cache, args.vlm)
     print(text)
     if args.out:
         args.out.write_text(text + "\n")

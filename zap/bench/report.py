@@ -136,8 +136,8 @@ def psr_plot(summary: dict[tuple[str, str], Any], title: str) -> bytes:
                 continue
             xs.append(j + (i - (len(methods) - 1) / 2) * width)
             ys.append(s["psr"])
-            errs[0].append(s["psr"] - s["ci"][0])
-            errs[1].append(s["ci"][1] - s["psr"])
+            errs[0].append(max(0.0, s["psr"] - s["ci"][0]))  # rounding can cross zero
+            errs[1].append(max(0.0, s["ci"][1] - s["psr"]))
         ax.bar(xs, ys, width, yerr=errs, capsize=2, label=m)
     ax.set_xticks(range(len(groups)), groups)
     ax.set_ylim(0, 105)

@@ -140,7 +140,18 @@ def measure(
     fine = _grid(lo_l, hi_l, axes.T, FINE_CELLS, MAX_FINE_VOXELS)
     tol = 0.55 * depth_step + 0.5 * fine.pitch
     occ, seen = carve(views, fine, tol, floor_z, lift=max(2 * tol, 0.002))
-    centres = fine.centres()[occ.ravel()]
+    # Voxels that no camera can prove empty (behind the part from every view, or
+    # hidden by a neighbour) stay filled up to the grid's padding. Across the table
+    # the fused points bound the part: the top camera sees every footprint, so no
+    # part reaches past its own observed points sideways by more than a voxel.
+    grown = np.array([points.min(axis=0), points.max(axis=0)])
+    grown[:, :2] += np.array([[-1.0], [1.0]]) * (fine.pitch + depth_step)
+    all_centres = fine.centres()
+    inside_xy = np.all((all_centres[:, :2] >= grown[0, :2]) & (all_centres[:, :2] <= grown[1, :2]),
+                       axis=1).reshape(occ.shape)
+    occ &= inside_xy
+    seen &= inside_xy
+    centres = all_centres[occ.ravel()]
     if len(centres) == 0:
         centres = points
     local = centres @ axes.T

@@ -9,8 +9,8 @@ part, the goal text): no images, meshes or labels. Each rule is one line of
 Words: d0 >= d1 >= d2 are the box dimensions; *rod*: d0 >= 2.2 d1; *disc*:
 d0 ~ d1 (within 12 %) and d2 <= 0.6 d0; *plate*: d2 <= 0.35 d1; *round*: the
 silhouette across the axis fills ~pi/4 of its rectangle (a circle) rather than
-all of it; *bore*: a through hole along the thin axis; *largest*: rank 1 by
-volume.
+all of it; *bore*: a through hole along the thin axis; *base*: rank 1 by the
+base score (:mod:`zap.parser.foundation`).
 """
 
 from __future__ import annotations
@@ -60,7 +60,7 @@ def classify(part: dict[str, Any], assembly: list[dict[str, Any]], goal: str) ->
         return "other", "barely observed"
     faces = _features(part)
     shape = part.get("shape", {})
-    rank = {p["part_id"]: p["volume_rank"] for p in assembly}.get(part["part_id"], len(assembly))
+    rank = {p["part_id"]: p["base_rank"] for p in assembly}.get(part["part_id"], len(assembly))
     largest = max(float(p["obb_dims_m"][0]) for p in assembly)
     dup = part.get("duplicate_group")
     copies = sum(1 for p in assembly if dup is not None and p["duplicate_group"] == dup)
@@ -78,7 +78,7 @@ def classify(part: dict[str, Any], assembly: list[dict[str, Any]], goal: str) ->
     text = (goal or "").lower()
 
     if rank == 1:
-        return "base", "largest part, the others are built onto it"
+        return "base", "best base score (size, footprint, receives others), built onto first"
     if long_ and not uniform and small:
         return _pick([("fastener", "slender with a head: a screw or bolt"),
                       ("connector", "small part with a collar")], text)
@@ -107,7 +107,7 @@ def classify(part: dict[str, Any], assembly: list[dict[str, Any]], goal: str) ->
             discs.insert(0, discs.pop(1))
         return _pick(discs, text)
     if plate:
-        base = next((p for p in assembly if p["volume_rank"] == 1), None)
+        base = next((p for p in assembly if p["base_rank"] == 1), None)
         plates = [("panel", "flat plate"), ("cover", "plate that closes something")]
         if base is not None and _footprint_matches(part, base):
             plates.reverse()

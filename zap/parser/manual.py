@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from collections import Counter
 
+from zap.parser.foundation import base_ranks
 from zap.parser.schema import Dossier, Interface, LikelyMate, Relations
 
 SIZE_REL = 0.2
@@ -91,14 +92,16 @@ def _face_pairs(dossiers: list[Dossier]) -> list[LikelyMate]:
 
 
 def candidate_base(dossiers: list[Dossier]) -> str | None:
-    """The part named base, else the largest by volume (ties: more receivers)."""
+    """The part the semantic stream named base, else the best by base score.
+
+    Among several named bases (a VLM may name more than one) the base score decides,
+    see :mod:`zap.parser.foundation`.
+    """
     if not dossiers:
         return None
-    named = [d for d in dossiers if d.sem_sum.role == "base"]
-    pool = named or dossiers
-    best = max(pool, key=lambda d: (d.phys_prop.volume,
-                                    sum(_is_receiver(d, f) for f in d.interfaces)))
-    return best.part_id
+    ranks = base_ranks({d.part_id: (d.phys_prop, d.interfaces) for d in dossiers})
+    named = [d.part_id for d in dossiers if d.sem_sum.role == "base"]
+    return min(named or ranks, key=lambda pid: ranks[pid])
 
 
 def relations(dossiers: list[Dossier]) -> Relations:

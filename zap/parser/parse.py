@@ -20,7 +20,7 @@ import zap.parser.heuristic  # noqa: F401  (registers the parse_part heuristic h
 from zap.errors import ZapError
 from zap.parser.duplicates import duplicate_groups
 from zap.parser.manual import relations, summary
-from zap.parser.schema import Dossier, DossierSet, ImplicitManual, Relations
+from zap.parser.schema import Dossier, DossierSet, ImplicitManual, Interface, Relations
 from zap.parser.semantic import PartAnswer, context_payload, part_request
 from zap.parser.stream import GeometricPart, measure_part
 from zap.perception import ObservationSet
@@ -53,6 +53,64 @@ def assign_duplicates(parts: dict[str, GeometricPart]) -> list[list[str]]:
         for pid in group:
             parts[pid].phys = parts[pid].phys.model_copy(update={"duplicate_group": k})
     return groups
+
+
+#: Evidence borrowed from an identical part counts a little less than one's own.
+SHARED_CONFIDENCE = 0.8
+
+
+def share_interfaces(parts: dict[str, GeometricPart], groups: list[list[str]]) -> None:
+    """Identical parts have identical features: fill a member's empty sides from its twins.
+
+    Where a part rests decides what the cameras see of it (one pin's end faces a
+    camera, its twin's end is hidden), so a feature found on one member of a
+    duplicate group is lent, per part-frame direction, to members that saw
+    nothing there. Own evidence is never overwritten.
+    """
+    for group in groups:
+        best: dict[str, Interface] = {}
+        for pid in group:
+            for face in parts[pid].interfaces:
+                if face.feature in ("flat", "none"):
+                    continue
+                if face.direction not in best or face.confidence > best[face.direction].confidence:
+                    best[face.direction] = face
+        for pid in group:
+            faces = []
+            for face in parts[pid].interfaces:
+                lent = best.get(face.direction)
+                if face.feature in ("flat", "none") and lent is not None:
+                    face = lent.model_copy(
+                        update={"confidence": round(lent.confidence * SHARED_CONFIDENCE, 3)})
+                faces.append(face)
+            parts[pid].interfaces = faces
+
+
+def _answer_rank(answer: PartAnswer, votes: dict[str, int], pid: str) -> tuple:
+    labelled = sum(label.feature not in ("flat", "none") for label in answer.interface_labels)
+    return (-votes[answer.sem_sum.role], -labelled, _natural(pid))
+
+
+def agree_within_groups(answers: dict[str, PartAnswer], groups: list[list[str]]) -> None:
+    """Identical parts get one semantic answer: the majority role, ties to the richer answer.
+
+    Two identical pins resting differently can be read as a 'pin' and a 'rail';
+    the planner then treats twins differently. The answer chosen is the one whose
+    role most members share; among those, the one that labels the most features
+    (it explains more of what was seen), then the lowest id. Each member keeps its
+    own part id.
+    """
+    for group in groups:
+        members = [pid for pid in group if pid in answers]
+        if len(members) < 2:
+            continue
+        votes: dict[str, int] = {}
+        for pid in members:
+            votes[answers[pid].sem_sum.role] = votes.get(answers[pid].sem_sum.role, 0) + 1
+
+        chosen = answers[min(members, key=lambda pid, v=votes: _answer_rank(answers[pid], v, pid))]
+        for pid in members:
+            answers[pid] = chosen.model_copy(update={"part_id": pid}, deep=True)
 
 
 def _semantics(gp: GeometricPart, request_args: tuple, backend: Backend,
@@ -115,15 +173,17 @@ def parse(obs: ObservationSet | str | Path, backend: str | Backend = "heuristic"
         for pid in ids:
             parts[pid] = measure_part(obs, pid)
             bar.advance(task)
-        assign_duplicates(parts)
+        groups = assign_duplicates(parts)
+        share_interfaces(parts, groups)
         context = context_payload(parts)
         bar.update(task, description=f"semantic stream ({vlm.spec})", completed=0)
-        built = []
+        answers = {}
         for pid in ids:
-            answer = _semantics(parts[pid], (obs.parts[pid], context, obs.goal, images), vlm,
-                                notes)
-            built.append(build_dossier(parts[pid], answer))
+            answers[pid] = _semantics(parts[pid], (obs.parts[pid], context, obs.goal, images),
+                                      vlm, notes)
             bar.advance(task)
+        agree_within_groups(answers, groups)
+        built = [build_dossier(parts[pid], answers[pid]) for pid in ids]
     rel = relations(built)
     return DossierSet(assembly=obs.assembly_name, goal=obs.goal, backend=vlm.spec,
                       images_used=images and vlm.name != "heuristic", part_ids=ids,

@@ -19,6 +19,7 @@ import numpy as np
 from PIL import Image
 from pydantic import Field
 
+from zap.parser.foundation import base_ranks
 from zap.parser.schema import Feature, SemSum, Strict
 from zap.parser.stream import GeometricPart
 from zap.perception import PartObservation
@@ -83,9 +84,13 @@ def part_payload(gp: GeometricPart) -> dict[str, Any]:
 
 
 def context_payload(parts: dict[str, GeometricPart]) -> list[dict[str, Any]]:
-    """Every part in one line each: the size ranking and duplicates a single part cannot show."""
+    """Every part in one line each: size and base rankings and duplicates a single part cannot show.
+
+    ``base_rank`` 1 is the part :mod:`zap.parser.foundation` scores as the likely base.
+    """
     order = sorted(parts, key=lambda pid: -parts[pid].phys.volume)
-    return [{"part_id": pid, "volume_rank": order.index(pid) + 1,
+    base = base_ranks({pid: (gp.phys, gp.interfaces) for pid, gp in parts.items()})
+    return [{"part_id": pid, "volume_rank": order.index(pid) + 1, "base_rank": base[pid],
              "obb_dims_m": list(parts[pid].phys.obb_dims),
              "volume_m3": parts[pid].phys.volume,
              "duplicate_group": parts[pid].phys.duplicate_group,
@@ -105,7 +110,7 @@ def part_request(gp: GeometricPart, observation: PartObservation, context: list[
         f"Goal: {goal or '(none given)'}\n"
         f"Part id: {gp.id}. Crops attached: {views}.\n"
         f"Geometric stream of this part:\n{json.dumps(payload['part'])}\n"
-        f"All parts of the kit (for size rank and duplicates):\n{json.dumps(context)}\n"
+        f"All parts of the kit (for size rank, base rank and duplicates):\n{json.dumps(context)}\n"
         "Answer with the JSON object of the schema: part_id, sem_sum, interface_labels."
     )
 

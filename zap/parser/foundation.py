@@ -1,0 +1,120 @@
+"""Which part is the foundation: a base score from the measured geometry and features alone.
+
+"The largest part" picks the wrong base where carving overstates a hollow part
+(a lamp hood resting on its rim reads solid, since no camera sees inside it) or
+where a big flat member (a backrest) is bolted onto a smaller hub. The score
+adds explainable terms, each a ratio so scale does not matter:
+
+* ``size``: carved volume / the kit's largest, and footprint (d0 * d1) / the largest;
+* ``container``: a wide *floored* recess (socket) that other parts go into:
+  housings, trays, boxes, seats and table tops;
+* ``receives``: how many other parts (a group of identical ones counts once) have a
+  plug whose size fits one of its receivers;
+* ``sleeve``: a wide opening that runs right through, or wide recesses from both
+  ends that meet (a ring, collar, shade or hood): such a part slides over
+  something else, so it is not the foundation;
+* ``copies``: a part with identical twins (legs, pins, nuts) is rarely the one
+  everything is built on.
+
+Both the semantic stream (the ``base_rank`` each part sees) and the implicit
+manual's ``candidate_base`` use this one score, so they cannot disagree.
+"""
+
+from __future__ import annotations
+
+from zap.parser.schema import Interface, PhysProp
+
+W_VOLUME, W_FOOTPRINT, W_CONTAINER, W_RECEIVES, W_SLEEVE, W_COPIES = 1.0, 1.0, 2.0, 0.5, -1.5, -0.5
+MAX_RECEIVES = 3
+WIDE = 0.45  # a through opening at least this share of the face's shorter side is wide
+CONTAINER_WIDE = 0.6  # a floored recess this wide holds parts (a narrower one is a bore)
+THROUGH = 0.95  # an opening this deep (share of the extent along its axis) runs through
+FLOORED = 0.2  # a container's recess is at least this deep, share of the extent along its axis
+MIN_DEPTH = 0.003  # m: shallower recesses are chamfers or carving noise, not containers
+PLUGS = ("peg", "stud", "thread")
+RECEIVERS = ("hole", "blind_hole", "socket", "slot")
+FIT_REL, FIT_ABS = 0.2, 0.0015  # the implicit manual's size agreement for a plug in a receiver
+
+Part = tuple[PhysProp, list[Interface]]
+
+
+def _face_size(dims: tuple[float, float, float], direction: str) -> tuple[float, float]:
+    """(extent along the face normal, shorter side of the face) for one axial direction."""
+    axis = "xyz".index(direction[1])
+    others = [d for k, d in enumerate(dims) if k != axis]
+    return dims[axis], min(others)
+
+
+def _openings(phys: PhysProp, faces: list[Interface]) -> tuple[bool, bool]:
+    """(container, sleeve): a wide floored recess, a wide opening right through.
+
+    A bore seen from both ends whose depths meet runs through as well (the carving
+    often leaves its middle filled). A sleeve's far end often reads as a floored
+    socket, so a sleeve is never also a container.
+    """
+    container = sleeve = False
+    depth_from = {}
+    for f in faces:
+        if f.feature not in ("hole", "blind_hole", "socket") or f.size <= 0:
+            continue
+        along, short = _face_size(phys.obb_dims, f.direction)
+        if along <= 0 or f.size < WIDE * short:
+            continue
+        depth_from[f.direction] = f.depth / along
+        if (f.feature == "socket" and f.size >= CONTAINER_WIDE * short
+                and depth_from[f.direction] >= FLOORED and f.depth >= MIN_DEPTH):
+            container = True
+    for axis in "xyz":
+        if depth_from.get(f"+{axis}", 0.0) + depth_from.get(f"-{axis}", 0.0) >= THROUGH:
+            sleeve = True
+    return container and not sleeve, sleeve
+
+
+def _fits(plug: float, receiver: float) -> bool:
+    return abs(plug - receiver) <= max(FIT_REL * max(plug, receiver), FIT_ABS)
+
+
+def _received(pid: str, parts: dict[str, Part]) -> int:
+    """Other parts with a plug that fits a receiver of ``pid``; identical parts count once.
+
+    Its own twins are left out, and a group of twins counts as one partner, so a
+    misread feature on a set of identical nuts cannot outvote a real hub.
+    """
+    phys, faces = parts[pid]
+    sizes = [f.size for f in faces if f.feature in RECEIVERS and f.size > 0]
+    group = phys.duplicate_group
+    partners = set()
+    for other, (p, fs) in parts.items():
+        if other == pid or (group is not None and p.duplicate_group == group):
+            continue
+        if any(_fits(f.size, s) for f in fs if f.feature in PLUGS and f.size > 0 for s in sizes):
+            partners.add(other if p.duplicate_group is None else f"group {p.duplicate_group}")
+    return len(partners)
+
+
+def base_scores(parts: dict[str, Part]) -> dict[str, float]:
+    """Part id -> base score (higher: more likely the foundation); see the module docstring."""
+    if not parts:
+        return {}
+    max_volume = max(p.volume for p, _ in parts.values()) or 1.0
+    max_foot = max(p.obb_dims[0] * p.obb_dims[1] for p, _ in parts.values()) or 1.0
+    scores = {}
+    for pid, (phys, faces) in parts.items():
+        if phys.obb_dims[0] <= 0:
+            scores[pid] = -10.0  # barely observed: nothing to build on
+            continue
+        container, sleeve = _openings(phys, faces)
+        score = W_VOLUME * phys.volume / max_volume
+        score += W_FOOTPRINT * phys.obb_dims[0] * phys.obb_dims[1] / max_foot
+        score += W_CONTAINER * container + W_SLEEVE * sleeve
+        score += W_RECEIVES * min(_received(pid, parts), MAX_RECEIVES)
+        score += W_COPIES * (phys.duplicate_group is not None)
+        scores[pid] = round(score, 4)
+    return scores
+
+
+def base_ranks(parts: dict[str, Part]) -> dict[str, int]:
+    """Part id -> rank by base score, 1 = the likely base (ties: larger volume, then kit order)."""
+    scores = base_scores(parts)
+    order = sorted(parts, key=lambda pid: (-scores[pid], -parts[pid][0].volume))
+    return {pid: k + 1 for k, pid in enumerate(order)}
