@@ -1,8 +1,11 @@
 """Choosing the base part p_base from the dossiers: the largest receiver with the most mates.
 
 Algorithm 1 takes p_base as given; a user may still pass one (``--base``). The
-planner ranks every part as a base so that a run whose first base proves
-infeasible can go on to the next one within the same budget.
+implicit manual's ``candidate_base`` is tried first: the parser picks it from
+measurements the planner never sees (containers, sleeves, footprints), and on
+the suite it is right far more often than a score from the dossier summary
+alone. The planner ranks every other part as a fallback base, so that a run
+whose first base proves infeasible goes on to the next one within the same budget.
 """
 
 from __future__ import annotations
@@ -15,7 +18,7 @@ _ROLE_BONUS = {"base": 1.5, "body": 1.0, "panel": 0.2, "fastener": -1.0, "pin": 
 
 def base_score(facts: Facts, part: str) -> float:
     """Receiving counts most (mates it receives, holes/sockets/slots it shows), then size,
-    then mates with parts other than its own duplicates, then the role and the parser's pick.
+    then mates with parts other than its own duplicates, then the role.
 
     Mates among identical parts are ignored here: a parser that pairs pins with pins
     must not make a pin the base.
@@ -27,8 +30,7 @@ def base_score(facts: Facts, part: str) -> float:
     partners = len({m.partner for m in mates})
     size = facts.volume.get(part, 0.0) / facts.max_volume
     bonus = _ROLE_BONUS.get(facts.role.get(part, "other"), 0.0)
-    suggested = 1.0 if facts.candidate_base == part else 0.0
-    return 2.0 * receives + 0.5 * features + 4.0 * size + 0.5 * partners + bonus + suggested
+    return 2.0 * receives + 0.5 * features + 4.0 * size + 0.5 * partners + bonus
 
 
 def rank_bases(facts: Facts | None, parts: tuple[str, ...]) -> list[str]:
@@ -36,4 +38,8 @@ def rank_bases(facts: Facts | None, parts: tuple[str, ...]) -> list[str]:
     ordered = sorted(parts, key=natural_key)
     if facts is None:
         return ordered
-    return sorted(ordered, key=lambda p: -base_score(facts, p))
+    ranked = sorted(ordered, key=lambda p: -base_score(facts, p))
+    if facts.candidate_base in ranked:
+        ranked.remove(facts.candidate_base)
+        ranked.insert(0, facts.candidate_base)
+    return ranked
