@@ -68,3 +68,17 @@ def test_wilson_interval_is_sane() -> None:
     lo, hi = wilson(30, 30)
     assert hi == pytest.approx(1.0) and 0.85 < lo < 0.9
     assert wilson(0, 0) == (0.0, 0.0)
+
+
+def test_budget_curve_reads_smaller_budgets_off_the_same_runs() -> None:
+    from zap.bench.report import budget_curve
+
+    rows = [{"method": "ida", "tier": "hard", "budget": 400, "success": True, "verifier_calls": c}
+            for c in (8, 15, 60)]
+    rows.append({"method": "ida", "tier": "hard", "budget": 400, "success": False,
+                 "verifier_calls": 400})
+    table = budget_curve(rows, "hard")
+    line = next(x for x in table.splitlines() if x.startswith("| ida"))
+    # 4 cases: <=10 solves 1, <=20 solves 2, <=50 still 2, <=100 and <=400 solve 3
+    assert line.split("|")[2:7] == [" 25.0 ", " 50.0 ", " 50.0 ", " 75.0 ", " 75.0 "]
+    assert "27.7" in line  # mean calls over solved cases

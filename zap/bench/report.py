@@ -101,6 +101,35 @@ def markdown_table(summary: dict[tuple[str, str], Any], title: str) -> str:
     return "\n".join(lines)
 
 
+#: Budgets below the run's own at which PSR is read off the same runs.
+TIGHTER_BUDGETS = (10, 20, 50, 100)
+
+
+def budget_curve(rows: list[dict[str, Any]], tier: str) -> str:
+    """PSR at smaller verifier budgets, read off runs made with a larger one.
+
+    The budget only stops a search, it never steers it, so a deterministic run
+    that solved an assembly within b calls would have solved it with budget b
+    (and one that needed more would have failed): the curve needs no reruns.
+    """
+    methods = sorted({r["method"] for r in rows})
+    run_budget = min(int(r.get("budget", 400)) for r in rows)
+    budgets = [b for b in TIGHTER_BUDGETS if b < run_budget] + [run_budget]
+    lines = [f"### PSR at smaller verifier budgets ({tier})", "",
+             "| method | " + " | ".join(f"<= {b}" for b in budgets) + " | mean calls (solved) |",
+             "|---|" + "---:|" * (len(budgets) + 1)]
+    for m in methods:
+        items = [r for r in rows if r["method"] == m and (tier == "all" or r.get("tier") == tier)]
+        if not items:
+            continue
+        solved = [r for r in items if r.get("success")]
+        cells = [f"{100 * sum(r['verifier_calls'] <= b for r in solved) / len(items):.1f}"
+                 for b in budgets]
+        mean = sum(r["verifier_calls"] for r in solved) / len(solved) if solved else float("nan")
+        lines.append(f"| {m} | " + " | ".join(cells) + f" | {mean:.1f} |")
+    return "\n".join(lines)
+
+
 def html_table(summary: dict[tuple[str, str], Any], title: str) -> str:
     methods = sorted({m for m, _ in summary})
     groups = ordered_groups(summary)
@@ -164,6 +193,9 @@ def write_report(rows: list[dict[str, Any]], out_dir: Path) -> dict[str, Path]:
         path = out_dir / f"psr_by_{by}.png"
         path.write_bytes(png)
         images[by] = png
+    curves = [budget_curve(enriched, tier) for tier in ("medium", "hard")
+              if any(r.get("tier") == tier for r in enriched)]
+    sections += curves
     budgets = sorted({r.get("budget") for r in rows})
     header = (f"# Benchmark report\n\n{len(rows)} runs, {len({r['assembly'] for r in rows})} "
               f"assemblies, methods: {', '.join(sorted({r['method'] for r in rows}))}, "
@@ -177,7 +209,8 @@ def write_report(rows: list[dict[str, Any]], out_dir: Path) -> dict[str, Path]:
         for table, by in zip(tables, ("tier", "category"), strict=True))
     (out_dir / "report.html").write_text(
         f"<!doctype html><meta charset='utf-8'><title>ZAP benchmark</title>"
-        f"<body style='font-family:sans-serif'><pre>{html.escape(header)}</pre>{body}</body>",
+        f"<body style='font-family:sans-serif'><pre>{html.escape(header)}</pre>{body}"
+        + "".join(f"<pre>{html.escape(c)}</pre>" for c in curves) + "</body>",
         encoding="utf-8")
     return {"md": out_dir / "report.md", "html": out_dir / "report.html",
             "tier_png": out_dir / "psr_by_tier.png", "category_png": out_dir / "psr_by_category.png"}
