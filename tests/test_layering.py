@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / "zap"
-LAYERS = ["errors", "assembly", "verify", "perception", "vlm", "parser", "planner", "execute",
+LAYERS = ["errors", "ids", "assembly", "verify", "perception", "vlm", "parser", "planner", "execute",
           "bench", "cli"]
 TOP_LEVEL_FREE = {"__init__", "demo"}  # package docstring and `make demo` entry sit above all
 MESH_FREE = {"parser", "planner"}

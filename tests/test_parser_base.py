@@ -9,8 +9,6 @@ is fixed to. The ids checked here (lamp base 0, chair seat 0, from the kits'
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pytest
 
 from zap.assembly import load_assembly
@@ -18,7 +16,7 @@ from zap.parser import DossierSet, parse
 from zap.parser.foundation import base_scores
 from zap.perception import observe
 
-REAL = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "real"
+from .conftest import REAL_DIR as REAL
 
 
 def _parsed(name: str, tmp_path_factory: pytest.TempPathFactory) -> DossierSet:

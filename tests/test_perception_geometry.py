@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import manifold3d as mf
 import numpy as np
 import pytest
@@ -23,7 +21,7 @@ from zap.perception import (
 )
 from zap.perception.synthetic import to_trimesh
 
-REAL = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "real"
+from .conftest import REAL_DIR as REAL
 
 
 @pytest.fixture(scope="module")

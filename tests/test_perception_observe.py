@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 import shutil
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -26,7 +25,7 @@ from zap.perception import (
 )
 from zap.perception.synthetic import primitive_assembly
 
-REAL = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "real"
+from .conftest import REAL_DIR as REAL
 
 
 @pytest.fixture(scope="module")

@@ -17,7 +17,7 @@ from zap.bench.suite.io import intact
 from zap.cli.main import main
 from zap.errors import ZapError
 
-REAL = Path(__file__).resolve().parents[2] / "shared" / "data" / "real"
+from .conftest import REAL_DIR as REAL
 
 
 def test_plan_has_the_paper_proportions():

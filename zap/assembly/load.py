@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import json
 import os
-import re
 from pathlib import Path
 from typing import Any
 
@@ -19,6 +18,7 @@ from scipy.spatial.transform import Rotation
 
 from zap.assembly.model import Assembly, LoadNote, Part
 from zap.errors import ZapError
+from zap.ids import natural_key
 
 MESH_EXTENSIONS = (".obj", ".stl", ".ply", ".off", ".glb")
 #: Files in an assembly folder that are not meshes and are fine to find there.
@@ -28,11 +28,6 @@ DEFAULT_MAX_MESH_MB = float(os.environ.get("ZAP_MAX_MESH_MB", "200"))
 UNIT_SCALE = {"m": 1.0, "cm": 0.01, "mm": 0.001, "in": 0.0254}
 UP_AXES = {"x": [1, 0, 0], "y": [0, 1, 0], "z": [0, 0, 1], "-x": [-1, 0, 0], "-y": [0, -1, 0],
            "-z": [0, 0, -1]}
-
-
-def natural_key(text: str) -> tuple:
-    """Sort "2" before "10" so part tables read the way people number parts."""
-    return tuple(int(t) if t.isdigit() else t for t in re.split(r"(\d+)", text))
 
 
 def read_json(path: Path) -> dict[str, Any]:

@@ -10,7 +10,6 @@ last from the finished dossiers.
 
 from __future__ import annotations
 
-import re
 from pathlib import Path
 
 import numpy as np
@@ -18,6 +17,7 @@ from rich.progress import Progress
 
 import zap.parser.heuristic  # noqa: F401  (registers the parse_part heuristic handler)
 from zap.errors import ZapError
+from zap.ids import natural_key
 from zap.parser.duplicates import duplicate_groups
 from zap.parser.manual import relations, summary
 from zap.parser.schema import Dossier, DossierSet, ImplicitManual, Interface, Relations
@@ -29,11 +29,6 @@ from zap.vlm import Backend, VLMError, get_backend
 #: kg/m^3 by apparent material; anything else counts as plastic (the kits are 3D-printed).
 DENSITY = {"metal": 7800.0, "steel": 7800.0, "aluminium": 2700.0, "aluminum": 2700.0,
            "wood": 600.0, "plastic": 1200.0, "rubber": 1100.0}
-
-
-def _natural(text: str) -> tuple:
-    """Sort "2" before "10", so dossiers list parts the way people number them."""
-    return tuple((0, int(t), "") if t.isdigit() else (1, 0, t) for t in re.split(r"(\d+)", text))
 
 
 def _backend(backend: str | Backend) -> Backend:
@@ -88,7 +83,7 @@ def share_interfaces(parts: dict[str, GeometricPart], groups: list[list[str]]) -
 
 def _answer_rank(answer: PartAnswer, votes: dict[str, int], pid: str) -> tuple:
     labelled = sum(label.feature not in ("flat", "none") for label in answer.interface_labels)
-    return (-votes[answer.sem_sum.role], -labelled, _natural(pid))
+    return (-votes[answer.sem_sum.role], -labelled, natural_key(pid))
 
 
 def agree_within_groups(answers: dict[str, PartAnswer], groups: list[list[str]]) -> None:
@@ -160,7 +155,7 @@ def parse(obs: ObservationSet | str | Path, backend: str | Backend = "heuristic"
     obs = _load(obs)
     if not obs.parts:
         raise ZapError("the observation set has no parts", fix="rerun `zap observe`")
-    ids = sorted(obs.parts, key=_natural)
+    ids = sorted(obs.parts, key=natural_key)
     vlm = _backend(backend)
     if not dossiers:
         return DossierSet(assembly=obs.assembly_name, goal=obs.goal, backend="none",

@@ -10,7 +10,8 @@ whose first base proves infeasible goes on to the next one within the same budge
 
 from __future__ import annotations
 
-from zap.planner.facts import Facts, natural_key
+from zap.ids import natural_key
+from zap.planner.facts import Facts
 
 _ROLE_BONUS = {"base": 1.5, "body": 1.0, "panel": 0.2, "fastener": -1.0, "pin": -1.0,
                "nut": -1.0, "cover": -0.8}

@@ -19,8 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from zap.ids import natural_key
 from zap.planner.budget import Meter
-from zap.planner.facts import natural_key
 from zap.planner.history import HistoryLog
 from zap.planner.ida import PlacedStep, SearchOutcome
 from zap.planner.proposal import Proposal

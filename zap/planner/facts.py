@@ -7,21 +7,16 @@ and duplicate groups. Keeping them in one place keeps the two consistent.
 
 from __future__ import annotations
 
-import re
 from collections import defaultdict
 from dataclasses import dataclass, field
 
+from zap.ids import natural_key
 from zap.parser.schema import Dossier, DossierSet
 
 #: Features that take another part in (the "hole" side of a plug/receiver mate).
 RECEIVING = frozenset({"hole", "blind_hole", "socket", "slot"})
 #: Features that go into another part.
 PLUGGING = frozenset({"peg", "stud", "thread"})
-
-
-def natural_key(text: str) -> tuple:
-    """Order "2" before "10", so ties between parts break the way people number them."""
-    return tuple((0, int(t)) if t.isdigit() else (1, t) for t in re.split(r"(\d+)", text) if t)
 
 
 @dataclass(frozen=True)

@@ -29,7 +29,8 @@ from __future__ import annotations
 from collections import defaultdict
 from dataclasses import dataclass, field
 
-from zap.planner.facts import Facts, natural_key
+from zap.ids import natural_key
+from zap.planner.facts import Facts
 from zap.planner.proposal import Proposal, ProposalContext, Ranking
 
 ROLE_PRIORITY = {

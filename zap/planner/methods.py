@@ -20,11 +20,12 @@ from dataclasses import replace
 from typing import Any
 
 from zap.errors import ZapError
+from zap.ids import natural_key
 from zap.parser.schema import DossierSet
 from zap.planner.base import rank_bases
 from zap.planner.budget import BudgetSpent, Meter, PlanBudget
 from zap.planner.disassembly import DisassemblySearch, GeometrySummary
-from zap.planner.facts import Facts, natural_key
+from zap.planner.facts import Facts
 from zap.planner.heuristic import HeuristicProposer
 from zap.planner.history import HistoryLog
 from zap.planner.ida import Search, SearchOptions, SearchOutcome

@@ -21,8 +21,8 @@ from rich.progress import Progress
 from scipy.spatial import cKDTree
 
 from zap.assembly import Assembly, contact_graph
-from zap.assembly.load import natural_key
 from zap.errors import ZapError
+from zap.ids import natural_key
 from zap.verify import cache
 from zap.verify.axes import MatingAxis, fit_axis, mating_region, principal_axes, snapped
 from zap.verify.config import VerifierConfig
