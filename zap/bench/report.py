@@ -15,9 +15,13 @@ import json
 import math
 from collections import defaultdict
 from collections.abc import Iterable
+from functools import lru_cache
 from pathlib import Path
 from statistics import median
 from typing import Any
+
+from zap.assembly import MESH_EXTENSIONS
+from zap.bench.suite import tier_of
 
 TIER_ORDER = ["simple", "medium", "hard"]
 
@@ -33,16 +37,20 @@ def wilson(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
     return max(0.0, centre - half), min(1.0, centre + half)
 
 
+@lru_cache(maxsize=4096)
 def case_facts(assembly_dir: str) -> dict[str, Any]:
-    """Tier and category of a case, read from its assembly.json (evaluation may read it)."""
+    """Tier and category of a case, read from its assembly.json (evaluation may read it).
+
+    Cached: a report has one row per method and seed, but each assembly is read once.
+    Assemblies outside ASAP-G's 3-30 parts (tier_of gives None) report as 'other'.
+    """
     path = Path(assembly_dir) / "assembly.json"
     try:
         meta = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, json.JSONDecodeError):
         meta = {}
-    n_parts = sum(1 for p in Path(assembly_dir).glob("*") if p.suffix.lower() in
-                  (".obj", ".stl", ".ply", ".off", ".glb"))
-    tier = meta.get("tier") or ("simple" if n_parts <= 5 else "medium" if n_parts <= 10 else "hard")
+    n_parts = sum(1 for p in Path(assembly_dir).glob("*") if p.suffix.lower() in MESH_EXTENSIONS)
+    tier = meta.get("tier") or tier_of(n_parts) or "other"
     return {"tier": str(tier).lower(), "category": str(meta.get("category") or "unknown").lower(),
             "n_parts": n_parts}
 
@@ -183,7 +191,7 @@ def psr_plot(summary: dict[tuple[str, str], Any], title: str) -> bytes:
 def write_report(rows: list[dict[str, Any]], out_dir: Path) -> dict[str, Path]:
     """Write report.md, report.html and the PSR plots; return their paths."""
     out_dir.mkdir(parents=True, exist_ok=True)
-    enriched = [{**case_facts(r["assembly"]), **r} for r in rows]
+    enriched = [{**case_facts(str(r["assembly"])), **r} for r in rows]
     sections, tables, images = [], [], {}
     for by, title in (("tier", "PSR by tier"), ("category", "PSR by category")):
         summary = summarise(enriched, by)

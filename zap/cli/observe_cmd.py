@@ -8,7 +8,7 @@ from pathlib import Path
 
 from rich.console import Console
 
-from zap.assembly import load_assembly
+from zap.cli.common import add_assembly_argument, load_from_args
 from zap.perception import (
     DepthNoise,
     ObserveConfig,
@@ -31,7 +31,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "point clouds, cameras.json and contact_sheet.png to --out. ASSEMBLY may "
                     "also be a real capture: a folder with front/, side/, top/ each holding "
                     "rgb.png, depth.png (uint16 mm) and camera.json.")
-    p.add_argument("assembly", type=Path, help="assembly folder, or a capture folder")
+    add_assembly_argument(p)
     p.add_argument("--out", type=Path, required=True, help="output folder")
     p.add_argument("--spacing", type=float, default=StagingConfig.spacing,
                    help="gap between parts as a fraction of the median part size (default "
@@ -54,11 +54,11 @@ def run(args: argparse.Namespace) -> int:
         rig=RigConfig(width=args.width, height=args.height),
         render=RenderConfig(noise=DepthNoise(seed=args.seed) if args.noise else None),
     )
-    if is_capture(args.assembly):
-        obs = observe_capture(load_real_capture(args.assembly, goal=args.goal), args.out, config,
-                              progress=True)
+    if is_capture(Path(args.assembly)):
+        obs = observe_capture(load_real_capture(Path(args.assembly), goal=args.goal), args.out,
+                              config, progress=True)
     else:
-        obs = observe(load_assembly(args.assembly), args.out, config, progress=True)
+        obs = observe(load_from_args(args), args.out, config, progress=True)
     seg = obs.segmentation
     line = f"{obs.assembly_name}: {len(obs.parts)} instances"
     if seg.get("ground_truth"):

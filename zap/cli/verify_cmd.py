@@ -12,6 +12,7 @@ from rich.table import Table
 
 from zap.cli.common import add_assembly_argument, console, load_from_args, parse_id_list
 from zap.errors import ZapError
+from zap.ids import natural_key
 from zap.verify import Verdict, Verifier, VerifierConfig
 
 
@@ -81,7 +82,7 @@ def _print(verdicts: list[Verdict], failing: Verdict | None, sequence: bool) -> 
     for n, v in enumerate(verdicts):
         style = "green" if v.feasible else "red"
         table.add_row(str(n), v.part, f"[{style}]{v.reason}[/]", _motion_text(v),
-                      ", ".join(sorted(v.blockers)) or "-")
+                      ", ".join(sorted(v.blockers, key=natural_key)) or "-")
     console.print(table)
     if failing is not None:
         where = f"step {verdicts.index(failing)}: " if sequence else ""
@@ -89,9 +90,9 @@ def _print(verdicts: list[Verdict], failing: Verdict | None, sequence: bool) -> 
             console.print(f"{where}part {failing.part} touches none of the placed parts")
         else:
             console.print(f"{where}part {failing.part} is blocked by "
-                          f"{', '.join(sorted(failing.blockers))}")
+                          f"{', '.join(sorted(failing.blockers, key=natural_key))}")
             if len(failing.blocked_by) <= 12:
                 for key, who in failing.blocked_by.items():
-                    console.print(f"  {key}: {', '.join(sorted(who))}")
+                    console.print(f"  {key}: {', '.join(sorted(who, key=natural_key))}")
             else:
                 console.print(f"  ({len(failing.blocked_by)} insertions tried; --json lists them)")

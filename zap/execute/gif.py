@@ -19,6 +19,7 @@ from PIL import Image, ImageDraw
 
 from zap.assembly import Assembly
 from zap.errors import ZapError
+from zap.verify.motions import box_corners
 
 PALETTE = np.array([
     (78, 121, 167), (89, 161, 79), (176, 122, 161), (118, 183, 178), (237, 201, 72),
@@ -115,7 +116,7 @@ class Frame:
         self.rgb = np.tile(BACKGROUND, (camera.height, camera.width, 1))
 
     def draw(self, mesh, colour: np.ndarray, rot: np.ndarray, shift: np.ndarray) -> None:
-        corners = _corners(mesh) @ rot.T + shift
+        corners = box_corners(mesh.bounds) @ rot.T + shift
         box = self.camera.pixel_box(corners)
         if box is None:
             return
@@ -153,10 +154,10 @@ def render_sequence_gif(assembly: Assembly, plan: dict[str, Any], out_path: str 
                        fix="render a plan written by `zap plan` for this assembly")
     motions = [step_motion(s, assembly) for s in steps]
     per_step = max(2, min(frames_per_step, max_frames // max(len(steps), 1) - 1))
-    points = [_corners(p.mesh) for p in assembly.parts.values()]
+    points = [box_corners(p.mesh.bounds) for p in assembly.parts.values()]
     for step, motion in zip(steps, motions, strict=True):
         rot, shift = motion.pose(motion.travel)
-        points.append(_corners(assembly.part(step["part"]).mesh) @ rot.T + shift)
+        points.append(box_corners(assembly.part(step["part"]).mesh.bounds) @ rot.T + shift)
     camera = Camera(np.vstack(points), width, height)
     colours = {pid: PALETTE[i % len(PALETTE)] for i, pid in enumerate(assembly.parts)}
     colours[base] = BASE_COLOUR
@@ -185,10 +186,6 @@ def render_sequence_gif(assembly: Assembly, plan: dict[str, Any], out_path: str 
         raise ZapError(f"cannot write the GIF ({exc.strerror})", path=out,
                        fix="choose a writable --out folder") from None
     return out
-
-
-def _corners(mesh) -> np.ndarray:
-    return np.array(np.meshgrid(*mesh.bounds.T)).reshape(3, -1).T
 
 
 def _still(assembly: Assembly, camera: Camera, parts: Sequence[str],

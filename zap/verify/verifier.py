@@ -62,6 +62,7 @@ class Verifier:
         self.sagitta = self.config.chord_sagitta * self.penetration_tolerance
         self._geometry: dict[str, PartGeometry] = {}
         self._contacts: dict[frozenset[str], tuple[float, float]] | None = None
+        self._region_fits: dict[tuple[str, str], list[MatingAxis]] = {}
         self._motions: dict[str, list[Motion]] = {}
         self._screw_of: dict[str, dict[int, int]] = {}  # screw index -> its axis translation
         self._rel: dict[str, dict[str, list[int]]] = {}  # i -> j -> [mask, motions done]
@@ -73,7 +74,8 @@ class Verifier:
         self.sweeps = 0
         self.compute_seconds = 0.0
         folder = Path(cache_dir) if cache_dir is not None else cache.default_cache_dir()
-        self.cache_file = cache.cache_path(folder, assembly.mesh_digest(), self.config.cache_key())
+        self.digest = assembly.mesh_digest()  # hashed once: the twin's meshes never change
+        self.cache_file = cache.cache_path(folder, self.digest, self.config.cache_key())
         self._load_cache()
 
     # ----- public API -------------------------------------------------------------------
@@ -318,14 +320,24 @@ class Verifier:
         found = []
         for j in self._partners(i):
             reach = 2 * self.contact_tolerance + self.contact(i, j)[1]
-            axes = self._region_axes(i, j, reach)
+            axes = list(self._region_axes(i, j, reach))  # a copy: the fits are memoised
             if both_sides:
                 axes += self._region_axes(j, i, reach)
             found.append((j, axes))
         return found
 
     def _region_axes(self, on: str, near: str, reach: float) -> list[MatingAxis]:
-        """Axes fitted to the samples of ``on`` that lie within ``reach`` of ``near``."""
+        """Axes fitted to the samples of ``on`` that lie within ``reach`` of ``near``.
+
+        Memoised per ordered pair (``reach`` depends on the pair only): translations,
+        screw search and the partner's own search all ask for the same fits.
+        """
+        key = (on, near)
+        if key not in self._region_fits:
+            self._region_fits[key] = self._fit_region(on, near, reach)
+        return self._region_fits[key]
+
+    def _fit_region(self, on: str, near: str, reach: float) -> list[MatingAxis]:
         g = self._geom(on)
         snap_to = cube_directions()[:6:2] + principal_axes(g.vertices)
         region = mating_region(g.samples, cKDTree(self._geom(near).samples.points), reach)
@@ -386,7 +398,7 @@ class Verifier:
     # ----- disk cache -------------------------------------------------------------------
 
     def _load_cache(self) -> None:
-        data = cache.load(self.cache_file, self.assembly.mesh_digest(), self.config.cache_key())
+        data = cache.load(self.cache_file, self.digest, self.config.cache_key())
         if data is None:
             return
         self._contacts = {frozenset(pair.split("|")): (float(d), float(p))
@@ -401,7 +413,7 @@ class Verifier:
         if not self._dirty:
             return
         cache.save(self.cache_file, {
-            "digest": self.assembly.mesh_digest(),
+            "digest": self.digest,
             "config": self.config.cache_key(),
             "contacts": {"|".join(sorted(pair)): [d, p]
                          for pair, (d, p) in (self._contacts or {}).items()},
