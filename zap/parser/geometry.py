@@ -40,7 +40,6 @@ class PartGeometry:
     centroid: np.ndarray  # volume centroid, table frame
     volume: float
     principal_axes: np.ndarray  # (3, 3) rows, inertia axes of the solid, largest spread first
-    n_points: int
     depth_step: float = 0.001  # depth quantisation of the views, m: finer steps are not real
 
 
@@ -166,5 +165,5 @@ def measure(
     return PartGeometry(
         grid=fine, occupied=occ, seen=seen, axes=axes, dims=dims, center=center,
         aabb_dims=aabb, centroid=centroid, volume=float(occ.sum()) * fine.pitch**3,
-        principal_axes=principal, n_points=len(points), depth_step=depth_step,
+        principal_axes=principal, depth_step=depth_step,
     )

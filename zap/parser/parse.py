@@ -172,15 +172,17 @@ def parse(obs: ObservationSet | str | Path, backend: str | Backend = "heuristic"
         share_interfaces(parts, groups)
         context = context_payload(parts)
         bar.update(task, description=f"semantic stream ({vlm.spec})", completed=0)
+        # The heuristic reads only the payload: encoding crops for it would be wasted work.
+        send_images = images and vlm.name != "heuristic"
         answers = {}
         for pid in ids:
-            answers[pid] = _semantics(parts[pid], (obs.parts[pid], context, obs.goal, images),
+            answers[pid] = _semantics(parts[pid], (obs.parts[pid], context, obs.goal, send_images),
                                       vlm, notes)
             bar.advance(task)
         agree_within_groups(answers, groups)
         built = [build_dossier(parts[pid], answers[pid]) for pid in ids]
     rel = relations(built)
     return DossierSet(assembly=obs.assembly_name, goal=obs.goal, backend=vlm.spec,
-                      images_used=images and vlm.name != "heuristic", part_ids=ids,
+                      images_used=send_images, part_ids=ids,
                       dossiers=built, manual=ImplicitManual(summary=summary(obs.goal, built, rel),
                                                             relations=rel), notes=notes)

@@ -33,7 +33,6 @@ class Facts:
     ids: tuple[str, ...]
     role: dict[str, str] = field(default_factory=dict)
     volume: dict[str, float] = field(default_factory=dict)
-    mass: dict[str, float] = field(default_factory=dict)
     mates: dict[str, list[Mate]] = field(default_factory=lambda: defaultdict(list))
     group: dict[str, frozenset[str]] = field(default_factory=dict)
     has_flat: dict[str, bool] = field(default_factory=dict)  # can rest on a flat face
@@ -58,7 +57,6 @@ class Facts:
         for pid, d in by_id.items():
             facts.role[pid] = d.sem_sum.role
             facts.volume[pid] = d.phys_prop.volume
-            facts.mass[pid] = d.phys_prop.mass_kg
             facts.has_flat[pid] = any(i.feature == "flat" for i in d.interfaces)
             facts.receiving[pid] = sum(max(i.count, 1) for i in d.interfaces
                                        if i.feature in RECEIVING)

@@ -47,14 +47,26 @@ _IDA_OPTIONS = {
 METHODS: tuple[str, ...] = (*_IDA_OPTIONS, "greedy", "asap-heur")
 
 
+def visible_facts(method: str, dossiers: DossierSet | None) -> Facts | None:
+    """What the proposer may know from the dossiers: nothing for the no-dossier ablation."""
+    if method == "no-dossier" or dossiers is None or not dossiers.dossiers_used:
+        return None
+    return Facts.from_dossiers(dossiers)
+
+
 def default_proposer(method: str, dossiers: DossierSet | None, seed: int,
-                     vlm: Any = None, images: Sequence[bytes] = ()) -> Proposer:
-    """The proposer a method uses; ``vlm`` is a :class:`zap.vlm.Backend` or None (heuristic)."""
+                     vlm: Any = None, images: Sequence[bytes] = (),
+                     facts: Facts | None = None) -> Proposer:
+    """The proposer a method uses; ``vlm`` is a :class:`zap.vlm.Backend` or None (heuristic).
+
+    ``facts`` lets :func:`plan` pass the facts it already built from ``dossiers``.
+    """
     if method == "random":
         return RandomProposer(seed)
-    if method == "no-dossier" or dossiers is None or not dossiers.dossiers_used:
+    facts = facts if facts is not None else visible_facts(method, dossiers)
+    if facts is None:
         return HeuristicProposer(None, name="no-dossier")
-    heuristic = HeuristicProposer(Facts.from_dossiers(dossiers))
+    heuristic = HeuristicProposer(facts)
     if vlm is None or getattr(vlm, "spec", "heuristic") == "heuristic":
         return heuristic
     from zap.planner.vlm_proposer import VLMProposer
@@ -87,10 +99,9 @@ def plan(dossiers: DossierSet, verifier: VerifierLike, *, method: str = "ida",
     meter = Meter(budget or PlanBudget())
     history = HistoryLog()
     search_opts = options or _IDA_OPTIONS.get(method, SearchOptions())
-    hide = method == "no-dossier" or not dossiers.dossiers_used
-    facts = None if hide else Facts.from_dossiers(dossiers)
+    facts = visible_facts(method, dossiers)
     if proposer is None:
-        proposer = default_proposer(method, dossiers, seed, vlm, images)
+        proposer = default_proposer(method, dossiers, seed, vlm, images, facts)
     if base is not None:
         bases = [base]
     elif method == "asap-heur":
@@ -103,7 +114,7 @@ def plan(dossiers: DossierSet, verifier: VerifierLike, *, method: str = "ida",
     history.record("start", method=method, parts=list(parts), bases=bases,
                    proposer=getattr(proposer, "name", "?"), options=search_opts.to_json(),
                    budget=meter.budget.to_json())
-    search = Search(parts, verifier, proposer, None if hide else dossiers, meter, history,
+    search = Search(parts, verifier, proposer, None if facts is None else dossiers, meter, history,
                     search_opts)
     disassembly = (DisassemblySearch(parts, verifier, geometry, meter, history)
                    if method == "asap-heur" and geometry is not None else None)

@@ -177,8 +177,9 @@ class Backend(ABC):
     def _reply(
         self, messages: list[Message], request: VLMRequest, progress: _Progress
     ) -> CachedReply:
-        req_key = request_key(messages, request)
         caching = self.uses_cache and self.cache is not None and self.cache_mode != "off"
+        # The key hashes every image and the schema: only worth it when a cache is used.
+        req_key = request_key(messages, request) if caching else ""
         if caching:
             hit = self._lookup(request, req_key)
             if hit is not None:
