@@ -2,11 +2,27 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
 from pathlib import Path
 
 import pytest
 
-REAL_DIR = Path(__file__).resolve().parents[2] / "shared" / "data" / "real"
+
+def find_real_dir() -> Path:
+    """The real assets: $ZAP_REAL_DATA, else ``shared/`` beside this checkout (as in CI), else
+    ``shared/`` beside the repository this one was cloned from (a clone in /tmp)."""
+    repo = Path(__file__).resolve().parents[1]
+    candidates = [Path(os.environ["ZAP_REAL_DATA"])] if os.environ.get("ZAP_REAL_DATA") else []
+    candidates.append(repo.parent / "shared" / "data" / "real")
+    origin = subprocess.run(["git", "-C", str(repo), "config", "remote.origin.url"],
+                            capture_output=True, text=True).stdout.strip()
+    if origin and "://" not in origin:
+        candidates.append(Path(origin).resolve().parent / "shared" / "data" / "real")
+    return next((c for c in candidates if c.is_dir()), candidates[0])
+
+
+REAL_DIR = find_real_dir()
 REAL_ASSEMBLIES = sorted(p.name for p in REAL_DIR.iterdir() if (p / "assembly.json").exists()) \
     if REAL_DIR.exists() else []
 
