@@ -15,8 +15,9 @@ search over placed sets, which is cheap once the relation is known), and the
 penetration a pure translation would cause where a screw was needed.
 
 The physics table (same run) times the physical twin on the sub-assemblies a
-plan passes through (prefixes of an assembly order): a stability LP per set
-(median, no result cache), a grasp check after the per-part grasp precompute
+plan passes through (prefixes of an assembly order): a stability check per set
+(median; the set's verdict never cached, its connected groups cached as in a plan,
+where each new set differs from the last by one part; and with no group known), a grasp check after the per-part grasp precompute
 (median; first with the pairwise gripper masks cold, then warm), and a whole
 plan of the tower with the physics on against the same plan geometry-only
 (both cold: relation, contact graph and physics all computed in the run).
@@ -196,10 +197,17 @@ def physics_figures(asm: Assembly, order: list[str]) -> dict:
         patch_s = _timed(lambda: [ph.patches(a, b) for a, b in pairs])[0]
         grasp_pre_s = _timed(lambda: [ph.grasps(p) for p in asm.ids])[0]
         stab: list[tuple[float, float]] = []
-        for k in range(2, len(order) + 1):
-            parts = frozenset(order[:k])
-            stab.append(_timed(lambda parts=parts: ph.stability(parts, base, up)))
-            ph._stable.clear()  # every timing is a fresh LP (the planner caches by set)
+        stab_cold: list[tuple[float, float]] = []
+        for runs, cold_groups in ((stab_cold, True), (stab, False)):
+            for model in ph._models.values():
+                model._rests.clear()
+            for k in range(2, len(order) + 1):
+                parts = frozenset(order[:k])
+                if cold_groups:  # nothing known: every group of the set is a fresh LP
+                    for model in ph._models.values():
+                        model._rests.clear()
+                runs.append(_timed(lambda parts=parts: ph.stability(parts, base, up)))
+                ph._stable.clear()  # a new set each time (the planner caches by set)
         cold: list[tuple[float, float]] = []
         warm: list[tuple[float, float]] = []
         for runs in (cold, warm):
@@ -209,8 +217,9 @@ def physics_figures(asm: Assembly, order: list[str]) -> dict:
                                    ph.choose_grasp(part, placed, [0], base, up)))
     med = {name: (float(np.median([w for w, _ in xs])) * 1e3,
                   float(np.median([c for _, c in xs])) * 1e3)
-           for name, xs in (("stab", stab), ("cold", cold), ("warm", warm))}
-    return {"stab": med["stab"], "cold": med["cold"], "warm": med["warm"], "patch_s": patch_s,
+           for name, xs in (("stab", stab), ("stab_cold", stab_cold), ("cold", cold),
+                            ("warm", warm))}
+    return {"stab": med["stab"], "stab_cold": med["stab_cold"], "cold": med["cold"], "warm": med["warm"], "patch_s": patch_s,
             "grasp_pre_s": grasp_pre_s, "patches": sum(len(ph.patches(a, b)) for a, b in pairs),
             "grasps": sum(len(ph.grasps(p)) for p in asm.ids) / len(asm)}
 
@@ -231,7 +240,8 @@ def plan_times(asm: Assembly) -> dict:
 def physics_table(cases: list[Assembly], orders: dict[str, list[str]]) -> None:
     table = Table(title="physical twin (same run): stability LP and grasp checks on plan prefixes")
     for col in ("assembly", "parts", "contact patches", "patch precompute s", "grasps/part",
-                "grasp precompute s", "stability ms wall / CPU", "grasp check ms cold masks",
+                "grasp precompute s", "stability ms wall / CPU", "stability ms, no group known",
+                "grasp check ms cold masks",
                 "grasp check ms warm"):
         table.add_column(col, justify="right")
     for asm in cases:
@@ -241,7 +251,8 @@ def physics_table(cases: list[Assembly], orders: dict[str, list[str]]) -> None:
         r = physics_figures(asm, order)
         table.add_row(asm.name, str(len(asm)), str(r["patches"]), f"{r['patch_s']:.2f}",
                       f"{r['grasps']:.0f}", f"{r['grasp_pre_s']:.2f}",
-                      "{:.1f} / {:.1f}".format(*r["stab"]), "{:.0f} / {:.0f}".format(*r["cold"]),
+                      "{:.1f} / {:.1f}".format(*r["stab"]), "{:.1f} / {:.1f}".format(*r["stab_cold"]),
+                      "{:.0f} / {:.0f}".format(*r["cold"]),
                       "{:.2f} / {:.2f}".format(*r["warm"]))
         console.print(f"physics measured {asm.name}")
     console.print(table)

@@ -16,11 +16,10 @@ from functools import cached_property
 
 import numpy as np
 
-from zap.verify.gripper import STROKE, Box, any_point_in_boxes, gripper_boxes, reach
+from zap.verify.gripper import STROKE, Box, approaches_clear, gripper_boxes
 from zap.verify.raycast import EPS
 from zap.verify.sweep import PartGeometry
 
-_REACH = reach()
 #: Contact samples tried per part, approach directions per contact pair, grasps kept per part.
 SEED_CONTACTS = 300
 APPROACHES = 8
@@ -69,7 +68,7 @@ class Grasp:
 
 def antipodal_grasps(geom: PartGeometry, friction: float, clearance: float,
                      seed: int = 0) -> list[Grasp]:
-    """Up to :data:`MAX_GRASPS` grasps, those nearest the centre of mass first.
+    """Up to :data:`MAX_GRASPS` grasps spread over the part, those nearest the centre of mass first.
 
     ``clearance`` shrinks the gripper's boxes for the self-check (pads touch the part).
     """
@@ -85,58 +84,86 @@ def antipodal_grasps(geom: PartGeometry, friction: float, clearance: float,
     # The closing line is -n1 by construction; it must lie in the far contact's cone too.
     ok &= np.einsum("ij,ij->i", far_normals, inward) >= cos_cone - 1e-9
     ok &= (dist >= MIN_WIDTH) & (dist <= STROKE)
+    keep = _distinct_pairs(points + inward * (0.5 * dist)[:, None], inward, dist, ok)
+    if len(keep) == 0:
+        return []
     centre_of_mass = np.asarray(geom.mesh.center_mass if geom.mesh.is_watertight
                                 else geom.mesh.centroid, dtype=float)
+    centres = points[keep] + inward[keep] * (0.5 * dist[keep])[:, None]
+    closings, widths = inward[keep], dist[keep]
+    e1 = np.cross(closings, np.eye(3)[np.argmin(np.abs(closings), axis=1)])
+    e1 /= np.linalg.norm(e1, axis=1, keepdims=True)
+    e2 = np.cross(closings, e1)
+    phis = 2 * np.pi * np.arange(APPROACHES) / APPROACHES
+    # Every (contact pair, approach) candidate, nearest the centre of mass first.
+    pair = np.repeat(np.arange(len(keep)), APPROACHES)
+    approach_index = np.tile(np.arange(APPROACHES), len(keep))
+    phi = phis[approach_index]
+    approaches = np.cos(phi)[:, None] * e1[pair] + np.sin(phi)[:, None] * e2[pair]
+    near_com = np.linalg.norm(centres[pair] - centre_of_mass, axis=1)
+    order = np.argsort(near_com, kind="stable")
+    pair, approaches, near_com = pair[order], approaches[order], near_com[order]
+    approach_index = approach_index[order]
     # The part's own samples for the self-check, thinned like the placed parts' (gripper.py).
     own = samples.points[::max(1, int(np.ceil(len(samples) / SELF_POINTS)))]
-    found: list[tuple[float, Grasp]] = []
-    seen: list[tuple[np.ndarray, np.ndarray]] = []
-    for k in np.flatnonzero(ok):
-        width = float(dist[k])
-        centre = points[k] + inward[k] * (0.5 * width)
-        closing = inward[k]
-        if any(np.linalg.norm(centre - c) < 0.25 * max(width, 0.01) and abs(closing @ u) > 0.95
-               for c, u in seen):
-            continue  # nearly the same grasp as one already kept
-        seen.append((centre, closing))
-        e1 = np.cross(closing, np.eye(3)[int(np.argmin(np.abs(closing)))])
-        e1 /= np.linalg.norm(e1)
-        e2 = np.cross(closing, e1)
-        boxes = gripper_boxes(width)
-        rel = own - centre
-        reach = np.linalg.norm(rel, axis=1) <= _REACH + width
-        rel = rel[reach]
-        along, u1, u2 = rel @ closing, rel @ e1, rel @ e2
-        for phi in 2 * np.pi * np.arange(APPROACHES) / APPROACHES:
-            approach = np.cos(phi) * e1 + np.sin(phi) * e2
-            grasp = Grasp(centre, closing, approach, width)
-            # Gripper-frame coordinates: x = closing, z = approach, y = z x x.
-            z = np.cos(phi) * u1 + np.sin(phi) * u2
-            y = np.sin(phi) * u1 - np.cos(phi) * u2
-            if any_point_in_boxes(np.column_stack([along, y, z]), boxes, clearance):
-                continue  # the gripper would cut into the part it holds
-            found.append((float(np.linalg.norm(centre - centre_of_mass)), grasp))
-    found.sort(key=lambda t: t[0])
-    return [g for _, g in sorted(_spread(found, MAX_GRASPS), key=lambda t: t[0])]
 
+    verdicts: dict[int, np.ndarray] = {}
 
-def _spread(found: list[tuple[float, Grasp]], limit: int) -> list[tuple[float, Grasp]]:
-    """At most ``limit`` grasps spread over the part and the approach directions.
+    def holds_clear(c: int) -> bool:
+        """The gripper of candidate ``c`` cuts nothing of the part it holds (all approaches of
+        its contact pair are tested at once, the first time one of them is asked)."""
+        k = int(pair[c])
+        if k not in verdicts:
+            basis = np.column_stack([closings[k], e1[k], e2[k]])
+            local = own @ basis - centres[k] @ basis
+            verdicts[k] = approaches_clear(local[:, 0], local[:, 1], local[:, 2], phis,
+                                           gripper_boxes(float(widths[k])), clearance)
+        return bool(verdicts[k][approach_index[c]])
 
-    Farthest-point selection from the grasp nearest the centre of mass: which
-    grasps the placed parts will block is unknown here, so the kept ones should
-    differ as much as possible (not be 48 variants of the best one).
-    """
-    if len(found) <= limit:
-        return found
-    centres = np.array([g.center for _, g in found])
     size = float(np.ptp(centres, axis=0).max()) or 1.0
-    keys = np.hstack([centres / size, np.array([g.approach for _, g in found]),
-                      0.5 * np.array([g.closing_axis for _, g in found])])
-    chosen = [0]
-    dist = np.linalg.norm(keys - keys[0], axis=1)
-    while len(chosen) < limit:
-        nxt = int(np.argmax(dist))
+    keys = np.hstack([centres[pair] / size, approaches, 0.5 * closings[pair]])
+    chosen = _spread(keys, MAX_GRASPS, holds_clear)
+    found = [(float(near_com[c]), Grasp(centres[pair[c]], closings[pair[c]], approaches[c],
+                                        float(widths[pair[c]]))) for c in chosen]
+    return [g for _, g in sorted(found, key=lambda t: t[0])]
+
+
+def _distinct_pairs(centres: np.ndarray, closings: np.ndarray, widths: np.ndarray,
+                    ok: np.ndarray) -> np.ndarray:
+    """Indices of the valid contact pairs, dropping one nearly the same as an earlier kept one
+    (centre within a quarter of its width, closing axes within about 18 degrees)."""
+    kept: list[int] = []
+    for k in np.flatnonzero(ok):
+        if kept:
+            near = (np.linalg.norm(centres[kept] - centres[k], axis=1)
+                    < 0.25 * max(float(widths[k]), 0.01))
+            if np.any(near & (np.abs(closings[kept] @ closings[k]) > 0.95)):
+                continue
+        kept.append(int(k))
+    return np.asarray(kept, dtype=int)
+
+
+def _spread(keys: np.ndarray, limit: int, acceptable) -> list[int]:
+    """At most ``limit`` acceptable candidates spread over the part and the approach directions.
+
+    Farthest-point selection from the first candidate (the caller sorts them, nearest
+    the centre of mass first): which grasps the placed parts will block is unknown
+    here, so the kept ones should differ as much as possible (not be 48 variants of the
+    best one). ``acceptable`` (the self-collision test, the costly part) is asked only
+    of the candidates the selection reaches; a refused one is struck out, so the result
+    is the farthest-point selection over the acceptable candidates alone.
+    """
+    alive = np.ones(len(keys), dtype=bool)
+    dist = np.full(len(keys), np.inf)
+    chosen: list[int] = []
+    first = True
+    while len(chosen) < limit and alive.any():
+        nxt = int(np.flatnonzero(alive)[0]) if first else int(np.argmax(np.where(alive, dist,
+                                                                                  -1.0)))
+        alive[nxt] = False
+        if not acceptable(nxt):
+            continue
+        first = False
         chosen.append(nxt)
         dist = np.minimum(dist, np.linalg.norm(keys - keys[nxt], axis=1))
-    return [found[k] for k in chosen]
+    return chosen

@@ -63,12 +63,6 @@ def gripper_boxes(width: float) -> list[Box]:
     return boxes
 
 
-def reach() -> float:
-    """Farthest any point of the gripper gets from the grasp centre at zero opening (metres)."""
-    corners = np.vstack([b.corners() for b in gripper_boxes(0.0)])
-    return float(np.linalg.norm(corners, axis=1).max())
-
-
 def swept_hits(local: np.ndarray, step: np.ndarray, boxes: list[Box], shrink: float) -> np.ndarray:
     """Mask of points (gripper frame) whose segment ``p + t * step``, t in [0, 1], meets a box.
 
@@ -107,3 +101,32 @@ def any_point_in_boxes(local: np.ndarray, boxes: list[Box], shrink: float) -> bo
         else:
             return True
     return False
+
+
+def approaches_clear(along: np.ndarray, u1: np.ndarray, u2: np.ndarray, phis: np.ndarray,
+                     boxes: list[Box], shrink: float) -> np.ndarray:
+    """For each approach angle, is no point strictly inside a (shrunk) box?
+
+    The points are given by their coordinate ``along`` the closing axis (the gripper's
+    x) and two coordinates ``u1``, ``u2`` across it; approach ``phi`` puts the gripper's z
+    at cos(phi) u1 + sin(phi) u2 and its y at sin(phi) u1 - cos(phi) u2. The x test and
+    the distance to the grasp centre do not depend on the approach, so each box first
+    keeps the points within its x slab and at least as far as its nearest point (few,
+    usually: the part lies between the pads, short of the palm) and only those are turned.
+    """
+    clear = np.ones(len(phis), dtype=bool)
+    c, s = np.cos(phis)[:, None], np.sin(phis)[:, None]
+    radius2 = along**2 + u1**2 + u2**2
+    for box in boxes:
+        lo, hi = box.lo + shrink, box.hi - shrink
+        # Turning about x keeps a point's distance to the origin: nearer than the box's
+        # nearest point it cannot be inside it at any approach (the palm, for small parts).
+        nearest2 = float(np.sum(np.clip(0.0, lo, hi) ** 2))
+        slab = (along > lo[0]) & (along < hi[0]) & (radius2 >= nearest2)
+        if not slab.any():
+            continue
+        a, b = u1[slab][None, :], u2[slab][None, :]
+        z = c * a + s * b
+        y = s * a - c * b
+        clear &= ~np.any((y > lo[1]) & (y < hi[1]) & (z > lo[2]) & (z < hi[2]), axis=1)
+    return clear

@@ -21,14 +21,7 @@ from zap.verify.cell import Orientation, Table
 from zap.verify.grasp import Grasp, antipodal_grasps
 from zap.verify.gripper import Box, any_point_in_boxes, swept_hits
 from zap.verify.motions import Motion, box_corners, box_overlap_interval, screw_clear_travel
-from zap.verify.stability import (
-    Body,
-    ContactPatch,
-    StabilityProblem,
-    contact_patch,
-    smallest_holding_set,
-    unstable_parts,
-)
+from zap.verify.stability import Body, ContactPatch, StabilityModel, contact_patch
 
 if TYPE_CHECKING:
     from zap.verify.verifier import Verifier
@@ -52,7 +45,7 @@ class Physics:
         self._patches: dict[frozenset[str], list[ContactPatch]] = {}
         self._grasps: dict[str, list[Grasp]] = {}
         self._grip_points: dict[str, np.ndarray] = {}
-        self._grip_mask: dict[tuple[str, str, int], int] = {}
+        self._grip_mask: dict[tuple[str, str, int], tuple[int, int]] = {}
         self._envelopes: dict[tuple[str, int], np.ndarray] = {}
         self._hulls: dict[str, np.ndarray] = {}
         self._table_motion: dict[tuple[str, str, str, int], bool] = {}
@@ -60,6 +53,10 @@ class Physics:
         self._stable: dict[tuple[str, str, frozenset[str]], tuple[tuple[str, ...] | None,
                                                                    frozenset[str]]] = {}
         self._tables: dict[tuple[str, str], Table] = {}
+        self._models: dict[str, StabilityModel] = {}
+        self._partners: dict[str, list[str]] = {}
+        self._travels: dict[tuple[str, str], float] = {}
+        self._assembly_box: np.ndarray | None = None
         self.stability_checks = 0
         self.stability_seconds = 0.0
         self.grasp_checks = 0
@@ -78,8 +75,13 @@ class Physics:
         """Travel until the part has left the whole assembly's box (set-independent)."""
         from zap.verify.verifier import APPROACH_MARGIN
 
-        return (self.v._clear_travel(part, motion, np.asarray(self.v.assembly.bounds))
-                + APPROACH_MARGIN * self.v.contact_tolerance)
+        key = (part, motion.key)
+        if key not in self._travels:
+            if self._assembly_box is None:
+                self._assembly_box = np.asarray(self.v.assembly.bounds, dtype=float)
+            self._travels[key] = (self.v._clear_travel(part, motion, self._assembly_box)
+                                  + APPROACH_MARGIN * self.v.contact_tolerance)
+        return self._travels[key]
 
     def _path_samples(self, motion: Motion, travel: float) -> np.ndarray:
         if not motion.is_screw:
@@ -129,43 +131,52 @@ class Physics:
         Swept until both the part and the gripper have left ``other``'s box, so the
         answer depends on the pair only (monotone in the placed set).
         """
+        return sum(1 << n for n in range(len(self.grasps(part)))
+                   if self._grip_blocked(part, other, k, n))
+
+    def _grip_blocked(self, part: str, other: str, k: int, n: int) -> bool:
+        """Does grasp ``n`` of ``part``, riding along motion ``k``, cut ``other``? Answered per
+        grasp and cached as two bitmasks per (part, other, motion): which grasps are known,
+        and which of those are blocked; the grasp check asks only what it needs."""
         key = (part, other, k)
-        if key in self._grip_mask:
-            return self._grip_mask[key]
-        motion = self.v.relation.motions(part)[k]
+        known, bad = self._grip_mask.get(key, (0, 0))
+        if known >> n & 1:
+            return bool(bad >> n & 1)
+        blocked = self._sweep_blocked(part, other, k, n)
+        self._grip_mask[key] = (known | 1 << n, bad | (int(blocked) << n))
+        return blocked
+
+    def _sweep_blocked(self, part: str, other: str, k: int, n: int) -> bool:
         fixed = self.v.parts.geometry(other)
+        envelope = self._envelopes_of(part, k)[n]
+        if np.any(fixed.bounds[0] > envelope[1]) or np.any(fixed.bounds[1] < envelope[0]):
+            return False
+        motion = self.v.relation.motions(part)[k]
+        grasp = self.grasps(part)[n]
+        travel = self._pair_travel(part, fixed, motion, grasp.corners)
+        if travel is None:
+            return False
         shrink = self.v.contact_tolerance
-        mask = 0
-        envelope = self._envelope(part, k)
-        if np.all(fixed.bounds[0] <= envelope[1]) and np.all(fixed.bounds[1] >= envelope[0]):
-            points = self._points(other)
-            for n, grasp in enumerate(self.grasps(part)):
-                boxes, corners = grasp.boxes, grasp.corners
-                travel = self._pair_travel(part, fixed, motion, corners)
-                if travel is None:
-                    continue
-                swept = self._swept_corners(motion, corners, travel)
-                near = np.all((points >= swept.min(axis=0) - shrink)
-                              & (points <= swept.max(axis=0) + shrink), axis=1)
-                if near.any() and self._sweep_hits(grasp, boxes, motion, travel, points[near],
-                                                   shrink):
-                    mask |= 1 << n
-        self._grip_mask[key] = mask
-        return mask
+        swept = self._swept_corners(motion, grasp.corners, travel)
+        points = self._points(other)
+        near = np.all((points >= swept.min(axis=0) - shrink)
+                      & (points <= swept.max(axis=0) + shrink), axis=1)
+        return bool(near.any()) and self._sweep_hits(grasp, grasp.boxes, motion, travel,
+                                                     points[near], shrink)
 
     def _swept_corners(self, motion: Motion, corners: np.ndarray, travel: float) -> np.ndarray:
         return motion.positions(corners, self._path_samples(motion, travel)).reshape(-1, 3)
 
-    def _envelope(self, part: str, k: int) -> np.ndarray:
-        """Box around every grasp's gripper swept along motion ``k`` over the whole path: a
-        placed part outside it can block none of them (most pairs of a large assembly)."""
+    def _envelopes_of(self, part: str, k: int) -> np.ndarray:
+        """(grasps, 2, 3) boxes around each grasp's gripper swept along motion ``k`` over the
+        whole path: a placed part outside one can block none of that grasp (most pairs)."""
         key = (part, k)
         if key not in self._envelopes:
             motion = self.v.relation.motions(part)[k]
             travel = self._full_travel(part, motion)
-            pts = [self._swept_corners(motion, g.corners, travel) for g in self.grasps(part)]
-            allp = np.vstack(pts) if pts else np.zeros((1, 3))
-            self._envelopes[key] = np.array([allp.min(axis=0), allp.max(axis=0)])
+            swept = [self._swept_corners(motion, g.corners, travel) for g in self.grasps(part)]
+            self._envelopes[key] = np.array([(p.min(axis=0), p.max(axis=0))
+                                             for p in swept]).reshape(-1, 2, 3)
         return self._envelopes[key]
 
     def _pair_travel(self, part: str, fixed, motion: Motion, corners: np.ndarray) -> float | None:
@@ -209,23 +220,26 @@ class Physics:
 
     def choose_grasp(self, part: str, placed: frozenset[str], free: list[int], base: str,
                      orientation: Orientation | None) -> tuple[int, Grasp] | None:
-        """The first free motion (in the caller's preference order) with a clear grasp."""
+        """The first free motion (in the caller's preference order) with a clear grasp, and
+        its first clear grasp (nearest the centre of mass first).
+
+        Grasp by grasp: the usual answer is that one of the first grasps is clear, so
+        asking each grasp of every placed part (all pair masks cold) would do most of the
+        work for nothing.
+        """
         started = time.perf_counter()
         self.grasp_checks += 1
         try:
             grasps = self.grasps(part)
-            everything = (1 << len(grasps)) - 1
+            others = sorted(placed, key=natural_key)
             for k in free:
-                bad = 0
-                if orientation is not None and self.config.table:
-                    bad |= self.grip_below_table(part, k, base, orientation)
-                for j in sorted(placed, key=natural_key):
-                    if bad == everything:
-                        break
-                    bad |= self.grip_blocked_by(part, j, k)
-                if bad != everything:
-                    n = next(n for n in range(len(grasps)) if not bad >> n & 1)
-                    return k, grasps[n]
+                bad = (self.grip_below_table(part, k, base, orientation)
+                       if orientation is not None and self.config.table else 0)
+                for n in range(len(grasps)):
+                    if bad >> n & 1:
+                        continue
+                    if not any(self._grip_blocked(part, j, k, n) for j in others):
+                        return k, grasps[n]
             return None
         finally:
             self.grasp_seconds += time.perf_counter() - started
@@ -278,20 +292,25 @@ class Physics:
             self.v.relation.motions(i)  # the screw search runs with the motions
         return any(j in self.v.relation.screw_partners(i) for i, j in ((a, b), (b, a)))
 
-    def problem(self, parts: frozenset[str], orientation: Orientation) -> StabilityProblem:
-        ids = sorted(parts, key=natural_key)
-        patches: list[ContactPatch] = []
-        fastened: list[tuple[str, str]] = []
-        for n, a in enumerate(ids):
-            for b in ids[n + 1:]:
-                if self.v.contact(a, b)[0] > self.v.contact_tolerance:
-                    continue
-                if self.fastened(a, b):
-                    fastened.append((a, b))
-                else:
-                    patches += self.patches(a, b)
-        return StabilityProblem({p: self.body(p) for p in ids}, patches, fastened,
-                                orientation.gravity, self.config.friction, self.v.assembly.diagonal)
+    def model(self, parts: frozenset[str], orientation: Orientation) -> StabilityModel:
+        """The orientation's stability model, holding every body and touching pair of ``parts``."""
+        model = self._models.get(orientation.up)
+        if model is None:
+            origin = np.asarray(self.v.assembly.bounds, dtype=float).mean(axis=0)
+            model = StabilityModel(orientation.gravity, self.config.friction,
+                                   self.v.assembly.diagonal, origin)
+            self._models[orientation.up] = model
+        for p in parts:
+            if p not in model.bodies:
+                model.add_body(p, self.body(p))
+        for a in parts:
+            if a not in self._partners:
+                self._partners[a] = self.v.parts.partners(a)
+            for b in self._partners[a]:
+                if b in parts and not model.knows(a, b):
+                    fastened = self.fastened(a, b)
+                    model.add_pair(a, b, [] if fastened else self.patches(a, b), fastened)
+        return model
 
     def stability(self, parts: frozenset[str], base: str,
                   orientation: Orientation) -> tuple[tuple[str, ...] | None, frozenset[str]]:
@@ -302,14 +321,14 @@ class Physics:
             return self._stable[key]
         started = time.perf_counter()
         self.stability_checks += 1
-        problem = self.problem(parts, orientation)
-        moving = unstable_parts(problem, {base})
+        model = self.model(parts, orientation)
+        moving = model.unstable_parts(parts, {base})
         if not moving:
             result: tuple[tuple[str, ...] | None, frozenset[str]] = ((), frozenset())
         else:
             others = sorted(parts - {base} - moving, key=natural_key)
             candidates = sorted(moving, key=natural_key) + others
-            held = smallest_holding_set(problem, {base}, candidates, self.config.holders)
+            held = model.smallest_holding_set(parts, {base}, candidates, self.config.holders)
             result = (held, moving)
         self._stable[key] = result
         self.stability_seconds += time.perf_counter() - started

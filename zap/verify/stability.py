@@ -1,4 +1,4 @@
-"""Gravity stability of a sub-assembly as a feasibility LP (SciPy's HiGHS).
+"""Gravity stability of a sub-assembly as a feasibility LP (HiGHS, through ``highspy``).
 
 Model (docs/verifier.md, "Physics"): the fixed parts (the clamped base and any
 held parts) take any wrench; every other part must be in static equilibrium
@@ -16,20 +16,29 @@ wrench. The LP is feasible iff some set of such forces balances every free part
 rigid-block equilibrium analysis; it does not model rolling or toppling
 dynamics, only whether rest is possible).
 
+Why it is organised as a :class:`StabilityModel` per orientation: the planner
+asks about hundreds of sub-assemblies of one assembly. Moments are taken about
+one reference point (not each body's centroid), so a contact's columns do not
+depend on which bodies are free: they are built once per pair and orientation,
+and a check only stacks the cached columns of the pairs inside the set. HiGHS is
+called through one persistent ``highspy.Highs`` object: SciPy's ``linprog``
+wrapper validated and converted the same arrays at every call and cost more
+than the solve itself (benchmarks/verifier.py, docs/verifier.md).
+
 Units are scaled (lengths by the assembly diagonal, forces by the total
 weight) so that HiGHS sees numbers near 1.
 """
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Iterable
 from dataclasses import dataclass
 from itertools import combinations
 
+import highspy
 import numpy as np
 from networkx.utils import UnionFind
-from scipy.optimize import linprog
-from scipy.sparse import csc_matrix
 from scipy.spatial import cKDTree
 
 from zap.verify.axes import mating_region
@@ -68,18 +77,6 @@ class ContactPatch:
     normals: np.ndarray  # (K, 3), outward unit normals of ``on``
 
 
-@dataclass(frozen=True)
-class StabilityProblem:
-    """Everything the LP needs about one sub-assembly; ``gravity`` is a unit vector."""
-
-    bodies: dict[str, Body]
-    patches: list[ContactPatch]
-    fastened: list[tuple[str, str]]
-    gravity: np.ndarray
-    friction: float
-    scale: float  # length unit (the assembly diagonal)
-
-
 def _cone_generators(normals: np.ndarray, gravity: np.ndarray, friction: float) -> np.ndarray:
     """(K, E, 3) generators -n + mu * t_e of the force ``by`` exerts on ``on`` at each point.
 
@@ -102,125 +99,209 @@ def _cone_generators(normals: np.ndarray, gravity: np.ndarray, friction: float) 
     return -normals[:, None, :] + friction * tangents
 
 
-def equilibrium_possible(problem: StabilityProblem, fixed: Iterable[str]) -> bool:
-    """Is there an admissible set of contact forces that holds every non-fixed body at rest?"""
-    fixed = set(fixed)
-    free = [b for b in problem.bodies if b not in fixed]
-    if not free:
-        return True
-    row = {b: 6 * k for k, b in enumerate(free)}
-    total = sum(body.mass for body in problem.bodies.values()) or 1.0
-    centroids = {b: problem.bodies[b].centroid / problem.scale for b in problem.bodies}
-    parts = _Columns(6 * len(free))
-    for patch in problem.patches:
-        if patch.on not in row and patch.by not in row:
-            continue
-        gens = _cone_generators(patch.normals, problem.gravity, problem.friction)
-        forces = gens.reshape(-1, 3)
-        points = np.repeat(patch.points / problem.scale, gens.shape[1], axis=0)
-        start = parts.reserve(len(forces), bounded=True)
-        for body, sign in ((patch.on, 1.0), (patch.by, -1.0)):
-            if body in row:
-                parts.add(row[body], start, sign * forces,
-                          sign * np.cross(points - centroids[body], forces))
-    for a, b in problem.fastened:
-        if (a not in row and b not in row) or a not in centroids or b not in centroids:
-            continue
-        point = 0.5 * (centroids[a] + centroids[b])
-        start = parts.reserve(6, bounded=False)
-        unit_forces = np.vstack([np.eye(3), np.zeros((3, 3))])
-        unit_torques = np.vstack([np.zeros((3, 3)), np.eye(3)])
-        for body, sign in ((a, 1.0), (b, -1.0)):
-            if body in row:
-                lever = np.cross(point - centroids[body], unit_forces)
-                parts.add(row[body], start, sign * unit_forces, sign * (lever + unit_torques))
-    rhs = np.zeros(6 * len(free))
-    for body in free:
-        rhs[row[body]:row[body] + 3] = -problem.bodies[body].mass / total * problem.gravity
-    if parts.count == 0:
-        return bool(np.allclose(rhs, 0.0))
-    result = linprog(np.zeros(parts.count), A_eq=parts.matrix(), b_eq=rhs, bounds=parts.bounds(),
-                     method="highs", options={"primal_feasibility_tolerance": LP_TOLERANCE})
-    return result.status == 0
+@dataclass(frozen=True)
+class _Link:
+    """The LP columns one pair contributes: a (6, n) wrench block acting on ``a`` (``b`` gets
+    its negative), and whether the columns are bounded below by zero (contact forces) or
+    free (a fastening's wrench)."""
+
+    a: str
+    b: str
+    wrenches: np.ndarray
+    bounded: bool
 
 
-class _Columns:
-    """Sparse equilibrium matrix built column block by column block (rows: 6 per free body)."""
+class StabilityModel:
+    """The bodies, contacts and fastenings of one assembly in one orientation.
 
-    def __init__(self, n_rows: int):
-        self.n_rows = n_rows
-        self.count = 0
-        self._bounded: list[tuple[int, bool]] = []
-        self._rows: list[np.ndarray] = []
-        self._cols: list[np.ndarray] = []
-        self._vals: list[np.ndarray] = []
-
-    def reserve(self, n: int, bounded: bool) -> int:
-        start = self.count
-        self.count += n
-        self._bounded.append((n, bounded))
-        return start
-
-    def add(self, first_row: int, start: int, forces: np.ndarray, torques: np.ndarray) -> None:
-        """Columns ``start..start+len(forces)`` get a force and a torque on one body's six rows."""
-        n = len(forces)
-        block = np.hstack([forces, torques])  # (n, 6)
-        self._rows.append(np.tile(first_row + np.arange(6), n))
-        self._cols.append(np.repeat(start + np.arange(n), 6))
-        self._vals.append(block.ravel())
-
-    def matrix(self) -> csc_matrix:
-        return csc_matrix((np.concatenate(self._vals),
-                           (np.concatenate(self._rows), np.concatenate(self._cols))),
-                          shape=(self.n_rows, self.count))
-
-    def bounds(self) -> np.ndarray:
-        return np.vstack([np.tile([0.0, np.inf] if b else [-np.inf, np.inf], (n, 1))
-                          for n, b in self._bounded])
-
-
-def unstable_parts(problem: StabilityProblem, fixed: Iterable[str]) -> frozenset[str]:
-    """The free parts of every connected group (through non-fixed contacts) that cannot rest.
-
-    Groups are linked by patches and fastenings between free parts; a group that
-    is infeasible on its own is listed whole (which of its parts would move first
-    is a dynamics question the static LP does not answer).
+    Filled lazily by the verifier's physics (a pair is added the first time a set
+    containing both is checked); every query names the set of parts it is about.
     """
-    fixed = set(fixed)
-    free = [b for b in problem.bodies if b not in fixed]
-    touching = UnionFind(free)
-    links = [(p.on, p.by) for p in problem.patches] + list(problem.fastened)
-    for a, b in links:
-        if a in touching.parents and b in touching.parents:
-            touching.union(a, b)
-    groups: dict[str, set[str]] = {}
-    for b in free:
-        groups.setdefault(touching[b], set()).add(b)
-    moving: set[str] = set()
-    for group in groups.values():
-        keep = set(group) | fixed
-        sub = StabilityProblem(
-            {b: problem.bodies[b] for b in problem.bodies if b in keep},
-            [p for p in problem.patches if p.on in keep and p.by in keep],
-            [f for f in problem.fastened if f[0] in keep and f[1] in keep],
-            problem.gravity, problem.friction, problem.scale)
-        if not equilibrium_possible(sub, fixed & keep):
-            moving |= group
-    return frozenset(moving)
+
+    def __init__(self, gravity: np.ndarray, friction: float, scale: float, origin: np.ndarray):
+        self.gravity = np.asarray(gravity, dtype=float)
+        self.friction = friction
+        self.scale = scale
+        self.origin = np.asarray(origin, dtype=float)
+        self.bodies: dict[str, Body] = {}
+        self._links: dict[frozenset[str], list[_Link]] = {}
+        self._neighbours: dict[str, set[str]] = {}
+        self._rests: dict[tuple[frozenset[str], frozenset[str]], bool] = {}
+
+    def knows(self, a: str, b: str) -> bool:
+        return frozenset((a, b)) in self._links
+
+    def add_body(self, part: str, body: Body) -> None:
+        self.bodies[part] = body
+        self._neighbours.setdefault(part, set())
+
+    def add_pair(self, a: str, b: str, patches: list[ContactPatch], fastened: bool) -> None:
+        """Record how ``a`` and ``b`` interact: by sampled contacts, by a fastening, or not at all."""
+        links = []
+        if fastened:
+            links.append(self._fastening(a, b))
+        else:
+            links += [self._contact(p) for p in patches]
+        self._links[frozenset((a, b))] = links
+        if links:
+            self._neighbours.setdefault(a, set()).add(b)
+            self._neighbours.setdefault(b, set()).add(a)
+
+    def _local(self, points: np.ndarray) -> np.ndarray:
+        return (np.asarray(points) - self.origin) / self.scale
+
+    def _contact(self, patch: ContactPatch) -> _Link:
+        forces = _cone_generators(patch.normals, self.gravity, self.friction).reshape(-1, 3)
+        points = np.repeat(self._local(patch.points), len(forces) // len(patch.points), axis=0)
+        wrenches = np.hstack([forces, np.cross(points, forces)]).T
+        return _Link(patch.on, patch.by, wrenches, bounded=True)
+
+    def _fastening(self, a: str, b: str) -> _Link:
+        point = self._local(0.5 * (self.bodies[a].centroid + self.bodies[b].centroid))
+        unit = np.eye(3)
+        forces = np.vstack([unit, np.zeros((3, 3))])
+        torques = np.vstack([np.cross(point, unit), unit])
+        return _Link(a, b, np.hstack([forces, torques]).T, bounded=False)
+
+    # ----- queries ----------------------------------------------------------------------
+
+    def _links_within(self, parts: frozenset[str]) -> list[_Link]:
+        found = []
+        for a in parts:
+            for b in self._neighbours.get(a, ()):
+                if b in parts and a < b:
+                    found += self._links[frozenset((a, b))]
+        return found
+
+    def equilibrium_possible(self, parts: frozenset[str], fixed: Iterable[str]) -> bool:
+        """Is there an admissible set of contact forces that holds every non-fixed body of
+        ``parts`` at rest?"""
+        fixed = frozenset(fixed) & parts
+        return all(self._group_rests(group, fixed) for group in self._groups(parts, fixed))
+
+    def unstable_parts(self, parts: frozenset[str], fixed: Iterable[str]) -> frozenset[str]:
+        """The free parts of every connected group (through non-fixed contacts) that cannot rest.
+
+        A group infeasible on its own is listed whole (which of its parts would move
+        first is a dynamics question the static LP does not answer).
+        """
+        fixed = frozenset(fixed) & parts
+        moving: set[str] = set()
+        for group in self._groups(parts, fixed):
+            if not self._group_rests(group, fixed):
+                moving |= group
+        return frozenset(moving)
+
+    def _groups(self, parts: frozenset[str], fixed: frozenset[str]) -> list[frozenset[str]]:
+        """Free parts linked by contacts or fastenings between free parts.
+
+        The LP is block diagonal over these groups (a fixed part passes no force on),
+        so each is solved alone; and its answer depends only on the group and the fixed
+        parts it touches, which lets a plan's checks reuse every group the new part
+        did not join.
+        """
+        free = [p for p in parts if p not in fixed]
+        touching = UnionFind(free)
+        for a in free:
+            for b in self._neighbours.get(a, ()):
+                if b in parts and b not in fixed:
+                    touching.union(a, b)
+        groups: dict[str, set[str]] = {}
+        for p in free:
+            groups.setdefault(touching[p], set()).add(p)
+        return [frozenset(g) for g in groups.values()]
+
+    def _group_rests(self, group: frozenset[str], fixed: frozenset[str]) -> bool:
+        supports = frozenset(b for a in group for b in self._neighbours.get(a, ()) if b in fixed)
+        key = (group, supports)
+        if key not in self._rests:
+            self._rests[key] = self._solve(group, group | supports)
+        return self._rests[key]
+
+    def _solve(self, free: frozenset[str], parts: frozenset[str]) -> bool:
+        """One LP: the bodies ``free`` at rest among ``parts`` (the others fixed)."""
+        order = sorted(free)
+        row = {b: 6 * k for k, b in enumerate(order)}
+        total = sum(self.bodies[p].mass for p in order) or 1.0  # feasibility is scale-free
+        rhs = np.zeros(6 * len(order))
+        for body in order:
+            weight = self.bodies[body].mass / total * self.gravity
+            rhs[row[body]:row[body] + 3] = -weight
+            rhs[row[body] + 3:row[body] + 6] = -np.cross(self._local(self.bodies[body].centroid),
+                                                         weight)
+        blocks, lower = [], []
+        for link in self._links_within(parts):
+            ends = [(row[x], s) for x, s in ((link.a, 1.0), (link.b, -1.0)) if x in row]
+            if not ends:
+                continue
+            for first, sign in ends:
+                blocks.append((first, sign, link.wrenches, len(lower)))
+            lower.append((link.wrenches.shape[1], 0.0 if link.bounded else -np.inf))
+        if not blocks:
+            return bool(np.allclose(rhs, 0.0))
+        return _feasible(blocks, lower, rhs)
+
+    def smallest_holding_set(self, parts: frozenset[str], fixed: Iterable[str],
+                             candidates: list[str], limit: int) -> tuple[str, ...] | None:
+        """Fewest parts (at most ``limit``, from ``candidates`` in their given order) whose
+        holding makes the rest stable; () when stable as is, None when no such set exists."""
+        fixed = set(fixed)
+        if self.equilibrium_possible(parts, fixed):
+            return ()
+        for size in range(1, min(limit, len(candidates)) + 1):
+            for held in combinations(candidates, size):
+                if self.equilibrium_possible(parts, fixed | set(held)):
+                    return held
+        return None
 
 
-def smallest_holding_set(problem: StabilityProblem, fixed: Iterable[str], candidates: list[str],
-                         limit: int) -> tuple[str, ...] | None:
-    """Fewest parts (at most ``limit``, from ``candidates`` in their given order) whose holding
-    makes the rest stable; () when stable as is, None when no such set exists."""
-    fixed = set(fixed)
-    if equilibrium_possible(problem, fixed):
-        return ()
-    for size in range(1, min(limit, len(candidates)) + 1):
-        for held in combinations(candidates, size):
-            if equilibrium_possible(problem, fixed | set(held)):
-                return held
-    return None
+_local_solver = threading.local()
+
+
+def _solver() -> highspy.Highs:
+    """One HiGHS instance per thread, reused: creating one costs more than a small solve."""
+    h = getattr(_local_solver, "highs", None)
+    if h is None:
+        h = highspy.Highs()
+        h.setOptionValue("output_flag", False)
+        h.setOptionValue("primal_feasibility_tolerance", LP_TOLERANCE)
+        # Presolve costs more than it saves on these small, dense-column LPs (measured: the
+        # median check of a 30-part tower took half the time without it).
+        h.setOptionValue("presolve", "off")
+        _local_solver.highs = h
+    return h
+
+
+def _feasible(blocks: list[tuple[int, float, np.ndarray, int]], columns: list[tuple[int, float]],
+              rhs: np.ndarray) -> bool:
+    """Solve A x = rhs, x within bounds, for feasibility only (zero objective).
+
+    ``blocks`` are (first row, sign, (6, n) wrench block, column group); column group k
+    holds ``columns[k][0]`` columns with lower bound ``columns[k][1]``.
+    """
+    starts = np.cumsum([0] + [n for n, _ in columns])
+    n_cols = int(starts[-1])
+    rows, cols, vals = [], [], []
+    for first, sign, wrenches, group in blocks:
+        n = wrenches.shape[1]
+        rows.append(np.tile(first + np.arange(6), n))
+        cols.append(np.repeat(starts[group] + np.arange(n), 6))
+        vals.append(sign * wrenches.T.ravel())
+    r, c, v = np.concatenate(rows), np.concatenate(cols), np.concatenate(vals)
+    order = np.lexsort((r, c))
+    r, c, v = r[order].astype(np.int32), c[order], v[order]
+    a_start = np.searchsorted(c, np.arange(n_cols + 1)).astype(np.int32)
+    lower = np.concatenate([np.full(n, lo) for n, lo in columns])
+    h = _solver()
+    h.clearModel()
+    status = h.passModel(n_cols, len(rhs), len(v), int(highspy.MatrixFormat.kColwise),
+                         int(highspy.ObjSense.kMinimize), 0.0, np.zeros(n_cols), lower,
+                         np.full(n_cols, np.inf), rhs, rhs, a_start, r, v.astype(np.float64),
+                         np.zeros(n_cols, dtype=np.int32))  # integrality: all continuous
+    if status == highspy.HighsStatus.kError:
+        raise RuntimeError(f"HiGHS refused the stability LP ({status})")
+    h.run()
+    return h.getModelStatus() == highspy.HighsModelStatus.kOptimal
 
 
 def contact_patch(on: str, by: str, samples: SurfaceSamples, partner: SurfaceSamples,
