@@ -54,6 +54,15 @@ def _remap_meta(meta: dict[str, Any], ids: dict[str, str]) -> dict[str, Any]:
         out["base_part"] = ids[str(meta["base_part"])]
     if isinstance(meta.get("mates"), list):
         out["mates"] = [[ids[str(m[0])], ids[str(m[1])], *m[2:]] for m in meta["mates"]]
+    stats = meta.get("statistics")
+    if isinstance(stats, dict):  # the suite builder's reference answers name parts too
+        stats = dict(stats)
+        if isinstance(stats.get("geometric_sequence"), list):
+            stats["geometric_sequence"] = [ids[str(p)] for p in stats["geometric_sequence"]]
+        ref = stats.get("reference")
+        if isinstance(ref, dict) and isinstance(ref.get("sequence"), list):
+            stats["reference"] = {**ref, "sequence": [ids[str(p)] for p in ref["sequence"]]}
+        out["statistics"] = stats
     if isinstance(meta.get("pair_min_dist_m"), dict):  # keys "a-b" (real assets)
         out["pair_min_dist_m"] = {"-".join(ids.get(x, x) for x in k.split("-")): v
                                   for k, v in meta["pair_min_dist_m"].items()}

@@ -15,8 +15,10 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+import trimesh
+from scipy.spatial import cKDTree
 
-from zap.verify.gripper import STROKE, Box, approaches_clear, gripper_boxes
+from zap.verify.gripper import PAD_TIP, PAD_WIDTH, STROKE, Box, approaches_clear, gripper_boxes
 from zap.verify.raycast import EPS
 from zap.verify.sweep import PartGeometry
 
@@ -28,6 +30,10 @@ MAX_GRASPS = 96
 SELF_POINTS = 4000
 #: Narrowest jaw opening accepted (metres): thinner features are not held reliably.
 MIN_WIDTH = 0.002
+#: Seeds on the convex hull (flat-pad contacts) and how near the part's material must be
+#: to a hull contact (metres) for the pad to bear on it (a thread's depth, a tooth's tip).
+HULL_SEEDS = 150
+TOUCH = 0.0015
 
 
 @dataclass(frozen=True)
@@ -81,10 +87,18 @@ def antipodal_grasps(geom: PartGeometry, friction: float, clearance: float,
     cos_cone = np.cos(np.arctan(max(friction, 0.0)))
     ok = prim >= 0
     far_normals = geom.scene.normals[np.where(ok, prim, 0)]
+    hull = _hull_contacts(geom, rng, max(clearance, TOUCH))
+    if hull is not None:
+        points, inward, dist, far_normals = (np.vstack([points, hull[0]]),
+                                             np.vstack([inward, hull[1]]),
+                                             np.concatenate([dist, hull[2]]),
+                                             np.vstack([far_normals, hull[3]]))
+        ok = np.concatenate([ok, hull[4]])
     # The closing line is -n1 by construction; it must lie in the far contact's cone too.
     ok &= np.einsum("ij,ij->i", far_normals, inward) >= cos_cone - 1e-9
     ok &= (dist >= MIN_WIDTH) & (dist <= STROKE)
-    keep = _distinct_pairs(points + inward * (0.5 * dist)[:, None], inward, dist, ok)
+    half = np.where(ok, 0.5 * dist, 0.0)
+    keep = _distinct_pairs(points + inward * half[:, None], inward, dist, ok)
     if len(keep) == 0:
         return []
     centre_of_mass = np.asarray(geom.mesh.center_mass if geom.mesh.is_watertight
@@ -108,6 +122,7 @@ def antipodal_grasps(geom: PartGeometry, friction: float, clearance: float,
     own = samples.points[::max(1, int(np.ceil(len(samples) / SELF_POINTS)))]
 
     verdicts: dict[int, np.ndarray] = {}
+    shifts: dict[int, np.ndarray] = {}
 
     def holds_clear(c: int) -> bool:
         """The gripper of candidate ``c`` cuts nothing of the part it holds (all approaches of
@@ -116,16 +131,74 @@ def antipodal_grasps(geom: PartGeometry, friction: float, clearance: float,
         if k not in verdicts:
             basis = np.column_stack([closings[k], e1[k], e2[k]])
             local = own @ basis - centres[k] @ basis
+            shifts[k] = _flush_tips(local, float(widths[k]), phis, max(clearance, TOUCH))
             verdicts[k] = approaches_clear(local[:, 0], local[:, 1], local[:, 2], phis,
-                                           gripper_boxes(float(widths[k])), clearance)
+                                           gripper_boxes(float(widths[k])), clearance,
+                                           z_offset=-shifts[k])
         return bool(verdicts[k][approach_index[c]])
 
     size = float(np.ptp(centres, axis=0).max()) or 1.0
     keys = np.hstack([centres[pair] / size, approaches, 0.5 * closings[pair]])
     chosen = _spread(keys, MAX_GRASPS, holds_clear)
-    found = [(float(near_com[c]), Grasp(centres[pair[c]], closings[pair[c]], approaches[c],
-                                        float(widths[pair[c]]))) for c in chosen]
+    found = [(float(near_com[c]),
+              Grasp(centres[pair[c]] + shifts[int(pair[c])][approach_index[c]] * approaches[c],
+                    closings[pair[c]], approaches[c], float(widths[pair[c]]))) for c in chosen]
     return [g for _, g in sorted(found, key=lambda t: t[0])]
+
+
+def _flush_tips(local: np.ndarray, width: float, phis: np.ndarray, touch: float) -> np.ndarray:
+    """How far (metres, <= 0) to move each approach's grasp along its approach so that the
+    fingertips stop at the front of the material the pads hold, not :data:`PAD_TIP` past it.
+
+    ``local`` are the part's points as (along the closing axis, u1, u2) from the contact
+    centre. A real grasp sets its depth this way: a thin part lying on another is held
+    by its upper edge with the fingertips just clear of what is under it. Where the
+    held material reaches past the tips anyway (a long shaft), nothing moves.
+    """
+    band = np.abs(np.abs(local[:, 0]) - 0.5 * width) <= touch
+    if not band.any():
+        return np.zeros(len(phis))
+    a, b = local[band, 1][None, :], local[band, 2][None, :]
+    c, s = np.cos(phis)[:, None], np.sin(phis)[:, None]
+    z, y = c * a + s * b, s * a - c * b
+    on_pad = np.abs(y) < 0.5 * PAD_WIDTH
+    front = np.where(on_pad, z, -np.inf).max(axis=1)
+    return np.where(np.isfinite(front), np.minimum(front - PAD_TIP, 0.0), 0.0)
+
+
+def _hull_contacts(geom: PartGeometry, rng: np.random.Generator, touch: float):
+    """Flat-pad contacts: pairs of opposite faces of the part's convex hull.
+
+    A 2F-85 pad is flat, so it rests on the part's supporting plane, not on the
+    surface normal under one point: a thread is held by its crests, a gear by its
+    tooth tips, although no surface point of their flanks is antipodal to another.
+    A seed on a hull face is kept only where the part's own material lies within
+    ``touch`` of it (so the pad does not bridge a gap it would sink into); the opposite
+    contact is where the closing line leaves the hull, and needs material too.
+    Returns (points, closing directions, widths, far normals, valid) or None.
+    """
+    try:
+        hull = geom.mesh.convex_hull
+    except Exception:  # noqa: BLE001 - a degenerate hull: the surface seeds alone
+        return None
+    if len(hull.faces) == 0:
+        return None
+    points, faces = trimesh.sample.sample_surface(hull, HULL_SEEDS, seed=int(rng.integers(1 << 31)))
+    normals = hull.face_normals
+    inward = -normals[faces]
+    offsets = np.einsum("ij,ij->i", normals, hull.triangles[:, 0])
+    along = inward @ normals.T  # (seeds, faces): > 0 where the line leaves through the face
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.where(along > 1e-9, (offsets[None, :] - points @ normals.T) / along, np.inf)
+    t[t <= EPS] = np.inf
+    exit_face = np.argmin(t, axis=1)
+    width = t[np.arange(len(points)), exit_face]
+    far = points + inward * np.where(np.isfinite(width), width, 0.0)[:, None]
+    tree = cKDTree(geom.samples.points)
+    near_here, _ = tree.query(points, distance_upper_bound=touch)
+    near_there, _ = tree.query(far, distance_upper_bound=touch)
+    valid = np.isfinite(width) & np.isfinite(near_here) & np.isfinite(near_there)
+    return points, inward, np.where(valid, width, np.inf), normals[exit_face], valid
 
 
 def _distinct_pairs(centres: np.ndarray, closings: np.ndarray, widths: np.ndarray,

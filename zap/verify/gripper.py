@@ -104,7 +104,8 @@ def any_point_in_boxes(local: np.ndarray, boxes: list[Box], shrink: float) -> bo
 
 
 def approaches_clear(along: np.ndarray, u1: np.ndarray, u2: np.ndarray, phis: np.ndarray,
-                     boxes: list[Box], shrink: float) -> np.ndarray:
+                     boxes: list[Box], shrink: float,
+                     z_offset: np.ndarray | None = None) -> np.ndarray:
     """For each approach angle, is no point strictly inside a (shrunk) box?
 
     The points are given by their coordinate ``along`` the closing axis (the gripper's
@@ -113,20 +114,25 @@ def approaches_clear(along: np.ndarray, u1: np.ndarray, u2: np.ndarray, phis: np
     the distance to the grasp centre do not depend on the approach, so each box first
     keeps the points within its x slab and at least as far as its nearest point (few,
     usually: the part lies between the pads, short of the palm) and only those are turned.
+    ``z_offset`` (per approach) moves the points along z, i.e. the gripper back along its
+    approach by that much.
     """
     clear = np.ones(len(phis), dtype=bool)
     c, s = np.cos(phis)[:, None], np.sin(phis)[:, None]
-    radius2 = along**2 + u1**2 + u2**2
+    offset = np.zeros((len(phis), 1)) if z_offset is None else np.asarray(z_offset)[:, None]
+    # Turning about x keeps a point's distance to the x axis, so a point farther than
+    # that from every box at every approach is skipped (the palm, for small parts).
+    radius = np.sqrt(u1**2 + u2**2)
+    reach_lo, reach_hi = float(offset.min()), float(offset.max())
     for box in boxes:
         lo, hi = box.lo + shrink, box.hi - shrink
-        # Turning about x keeps a point's distance to the origin: nearer than the box's
-        # nearest point it cannot be inside it at any approach (the palm, for small parts).
-        nearest2 = float(np.sum(np.clip(0.0, lo, hi) ** 2))
-        slab = (along > lo[0]) & (along < hi[0]) & (radius2 >= nearest2)
+        z_span = (lo[2] - reach_hi, hi[2] - reach_lo)
+        nearest = float(np.hypot(np.clip(0.0, lo[1], hi[1]), np.clip(0.0, *z_span)))
+        slab = (along > lo[0]) & (along < hi[0]) & (radius >= nearest)
         if not slab.any():
             continue
         a, b = u1[slab][None, :], u2[slab][None, :]
-        z = c * a + s * b
+        z = c * a + s * b + offset
         y = s * a - c * b
         clear &= ~np.any((y > lo[1]) & (y < hi[1]) & (z > lo[2]) & (z < hi[2]), axis=1)
     return clear

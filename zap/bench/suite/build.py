@@ -110,6 +110,9 @@ def _stats(assembly: Assembly, check: Any, seconds: float, attempts: int) -> dic
     faces = [len(p.mesh.faces) for p in assembly.parts.values()]
     return {"n_parts": len(assembly), "random_success": check.random_success,
             "random_trials": RANDOM_TRIALS, "solvable": True,
+            "reference": {"sequence": check.sequence, "orientation": check.orientation,
+                          "twin": "physical"},
+            "geometric_sequence": check.geometric_sequence,
             "build_seconds": round(seconds, 2), "attempts": attempts,
             "max_faces": max(faces), "total_faces": sum(faces),
             "diagonal_m": round(assembly.diagonal, 5)}

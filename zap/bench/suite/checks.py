@@ -14,11 +14,15 @@ from dataclasses import dataclass, field
 import networkx as nx
 
 from zap.assembly import Assembly, Tolerances, contact_graph
-from zap.bench.suite.solvability import find_sequence, random_order_success
+from zap.bench.suite.solvability import OrientedOracle, find_sequence, random_order_success
 
 #: Medium and Hard assemblies are kept only if fewer random orders succeed than this.
 MAX_RANDOM_SUCCESS = 0.5
 RANDOM_TRIALS = 200
+#: Verifier calls the physical reference search may spend per orientation (the greedy
+#: disassembly usually needs about one per part; stability is not monotone, so the
+#: depth-first fallback can need more than under geometry alone).
+PHYSICAL_BUDGET = 3000
 
 
 @dataclass
@@ -26,7 +30,9 @@ class CheckResult:
     """What the checks found; ``problems`` is empty for a valid assembly."""
 
     problems: list[str] = field(default_factory=list)
-    sequence: list[str] | None = None
+    sequence: list[str] | None = None  # the physical reference answer
+    orientation: str | None = None  # its up axis
+    geometric_sequence: list[str] | None = None  # what geometry alone accepts
     random_success: float | None = None
 
     @property
@@ -65,28 +71,46 @@ def geometry_problems(assembly: Assembly, tolerances: Tolerances | None = None) 
 
 def check_assembly(assembly: Assembly, tier: str | None, seed: int,
                    cache_dir: str | None = None) -> CheckResult:
-    """All checks; the verifier runs only on geometrically valid assemblies."""
+    """All checks; the verifier runs only on geometrically valid assemblies.
+
+    The reference answer is the physical twin's (table, gravity, grasp, in the first
+    of the cell's orientations that admits a sequence from the declared base): the
+    suite keeps only designs a UR5e with a 2F-85 could build, and non-triviality is
+    judged against that same twin. ``geometric_sequence`` says whether round 1's
+    geometry-only twin would have accepted the design too (for the report on what
+    physics changed).
+    """
     result = CheckResult(problems=geometry_problems(assembly))
     if not result.ok:
         return result
     from zap.verify import Verifier, VerifierConfig
 
-    # The suite's reference answer is the geometric one (round 1's twin); how the physical
-    # twin changes it is measured by the physics benchmark runs, not baked into the build.
-    verifier = Verifier(assembly, VerifierConfig().geometry_only(), cache_dir=cache_dir)
     base = assembly.base_part or assembly.ids[0]
     neighbours: dict[str, set[str]] = {pid: set() for pid in assembly.ids}
     for a, b in declared_mates(assembly):
         neighbours[a].add(b)
         neighbours[b].add(a)
-    result.sequence = find_sequence(verifier, assembly.ids, base, neighbours)
-    if result.sequence is None:
-        verifier.save()
+    geometric = Verifier(assembly, VerifierConfig().geometry_only(), cache_dir=cache_dir)
+    result.geometric_sequence = find_sequence(geometric, assembly.ids, base, neighbours)
+    geometric.save()
+    if result.geometric_sequence is None:
         result.problems.append(f"no feasible assembly sequence from base part {base}")
         return result
-    result.random_success = random_order_success(verifier, assembly.ids, base, RANDOM_TRIALS,
-                                                 seed)
-    verifier.save()
+    physical = Verifier(assembly, VerifierConfig(), cache_dir=cache_dir)
+    for up in physical.orientations():
+        oracle = OrientedOracle(physical, base, up)
+        result.sequence = find_sequence(oracle, assembly.ids, base, neighbours,
+                                        budget=PHYSICAL_BUDGET)
+        if result.sequence is not None:
+            result.orientation = up
+            break
+    if result.sequence is None:
+        physical.save()
+        result.problems.append(f"no physically feasible sequence from base part {base} in any "
+                               f"orientation (table, gravity or grasp; geometry alone admits one)")
+        return result
+    result.random_success = random_order_success(oracle, assembly.ids, base, RANDOM_TRIALS, seed)
+    physical.save()
     if tier in ("medium", "hard") and result.random_success >= MAX_RANDOM_SUCCESS:
         result.problems.append(f"too easy for its tier: {result.random_success:.0%} of random "
                                f"orders succeed (limit {MAX_RANDOM_SUCCESS:.0%})")

@@ -17,6 +17,22 @@ from __future__ import annotations
 import numpy as np
 
 from zap.planner import VerifierLike
+from zap.verify import Verdict, Verifier
+
+
+class OrientedOracle:
+    """The physical verifier with the cell fixed: ``base`` clamped, ``up`` the cell's up axis.
+
+    The searches here ask ``check(part, placed)`` only; this pins what the physical
+    checks also depend on, so that every answer is about the same cell.
+    """
+
+    def __init__(self, verifier: Verifier, base: str, up: str | None):
+        self.verifier, self.base, self.up = verifier, base, up
+
+    def check(self, part: str, placed: list[str]) -> Verdict:
+        return self.verifier.check(part, list(placed), base=self.base if placed else None,
+                                   orientation=self.up)
 
 
 def _connected(parts: set[str], neighbours: dict[str, set[str]]) -> bool:

@@ -14,6 +14,9 @@ from zap.bench.suite.families.common import key, pick, split
 from zap.bench.suite.fasteners import Thread, bolt_down, nut
 
 THROUGH = {"+z": "hole", "-z": "hole"}
+#: Widest a part may be across where the robot must hold it (mm): the Robotiq 2F-85's
+#: 85 mm stroke, less a margin for the open fingers.
+GRIP_SPAN = 80.0
 
 
 def shaft_stack(n: int, rng: np.random.Generator) -> Design:
@@ -73,8 +76,12 @@ def bolted_flange(n: int, rng: np.random.Generator) -> Design:
                for b in range(1, 13) if not (tapped and (w or b > 4))
                and 2 + g + b * (1 if tapped else 2 + w) == n and (b >= 2 or n == 3)]
     tapped, g, w, b = pick(rng, options, "bolted_flange", n)
-    rb = float(rng.uniform(3.5, 4.5))
-    bolt_circle = max(float(rng.uniform(28.0, 40.0)), b * (3.6 * rb + 5.0) / (2 * np.pi))
+    # The flanges stay within GRIP_SPAN across (the 2F-85 holds them across a diameter):
+    # the bolts shrink when many must fit on the bolt circle.
+    fit = (GRIP_SPAN / 2 - 5.0 * b / (2 * np.pi)) / (3.6 * b / (2 * np.pi) + 2.6)
+    rb = min(float(rng.uniform(3.5, 4.5)), fit)
+    need = b * (3.6 * rb + 5.0) / (2 * np.pi)
+    bolt_circle = max(min(float(rng.uniform(24.0, 32.0)), GRIP_SPAN / 2 - 2.6 * rb), need)
     radius = bolt_circle + 2.6 * rb
     t1 = float(rng.uniform(14.0, 18.0)) if tapped else float(rng.uniform(9.0, 12.0))
     tg = 2.5 * g
@@ -199,20 +206,22 @@ def dowel_plates(n: int, rng: np.random.Generator) -> Design:
     layers = int(rng.integers(-(-(n - 1) // 5), (n - 1) // 2 + 1))
     pins = [c - 1 for c in split(n - 1, layers, rng)]
     size = float(rng.uniform(120.0, 160.0))
-    shrink = min(float(rng.uniform(6.0, 12.0)), (size / 2 - 25.0) / layers)
+    # Narrow enough across y for the gripper to hold each plate by its long sides.
+    width = float(rng.uniform(0.8, 1.0)) * GRIP_SPAN
+    shrink = min(float(rng.uniform(6.0, 12.0)), (width / 2 - 18.0) / layers)
     t = float(rng.uniform(9.0, 13.0))
     rp = float(rng.uniform(2.5, 3.5))
     depth = 0.35 * t
     d = Design("dowel_plates", "factory",
                f"stack {layers} plate(s) on the base plate, each located by dowel pins")
-    plates = [box((-size / 2, -size / 2, 0), (size / 2, size / 2, t))]
+    plates = [box((-size / 2, -width / 2, 0), (size / 2, width / 2, t))]
     pin_sets = []
     for i, count in enumerate(pins):
-        half = size / 2 - shrink * (i + 1)
+        hx, hy = size / 2 - shrink * (i + 1), width / 2 - shrink * (i + 1)
         z = t * (i + 1)
-        plates.append(box((-half, -half, z), (half, half, z + t)))
-        inset = half - 8.0 - 4.0 * (i % 2)
-        corners = [(inset, inset), (-inset, -inset), (-inset, inset), (inset, -inset)]
+        plates.append(box((-hx, -hy, z), (hx, hy, z + t)))
+        ix, iy = hx - 8.0 - 4.0 * (i % 2), hy - 8.0 - 2.0 * (i % 2)
+        corners = [(ix, iy), (-ix, -iy), (-ix, iy), (ix, -iy)]
         pts = corners[:count]
         solids = [cylinder(rp, (x, y, z - depth), 2 * depth) for x, y in pts]
         plates[i] -= union(solids)
