@@ -15,6 +15,7 @@ from zap.assembly import Assembly, Part
 from zap.bench.suite.fasteners import bolt_down
 from zap.verify import Verifier, VerifierConfig
 from zap.verify.cell import Orientation, orientations
+from zap.verify.gripper import PAD_TIP
 from zap.verify.verdict import Reason
 
 
@@ -177,3 +178,29 @@ def test_a_small_part_sunk_in_a_pocket_of_a_placed_wall_has_no_grasp(tmp_path):
     assert 0 < g["width"] <= 0.085 and abs(np.dot(g["closing_axis"], g["approach"])) < 1e-6
     geometric = Verifier(asm, VerifierConfig(stability=False, grasp=False), cache_dir=tmp_path)
     assert geometric.check("cube", ["plate", "wall"], base="plate").feasible
+
+
+def spur_gear(r_root: float, r_tip: float, teeth: int, thickness: float, z0: float) -> mf.Manifold:
+    """Trapezoid teeth: no two flank points are antipodal within the friction cone."""
+    pts = []
+    for k in range(teeth):
+        for frac, r in ((0.0, r_root), (0.2, r_tip), (0.5, r_tip), (0.7, r_root)):
+            a = 2 * np.pi * (k + frac) / teeth
+            pts.append((r * np.cos(a), r * np.sin(a)))
+    return mf.Manifold.extrude(mf.CrossSection([pts]), thickness).translate([0, 0, z0])
+
+
+def test_a_thin_gear_lying_on_a_plate_is_held_by_its_tooth_tips_from_above(tmp_path):
+    plate = box([-60, -60, -10], [60, 60, 0])
+    gear = spur_gear(15.5, 18.0, 12, 4.0, 0.0)
+    v = Verifier(assembly("gear", plate=plate, gear=gear), VerifierConfig(stability=False),
+                 cache_dir=tmp_path)
+    verdict = v.check("gear", ["plate"], base="plate")
+    assert verdict.feasible, verdict.reason
+    g = verdict.grasp
+    # Flat pads on the tooth tips, across the gear (its 4 mm thickness would put a pad
+    # into the plate), at a depth that keeps the fingertips on the gear, off the plate.
+    assert 0.030 < g.width < 0.037
+    assert g.approach[2] < -0.7
+    tips = g.center + PAD_TIP * g.approach
+    assert tips[2] >= -1e-4

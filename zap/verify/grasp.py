@@ -18,7 +18,15 @@ import numpy as np
 import trimesh
 from scipy.spatial import cKDTree
 
-from zap.verify.gripper import PAD_TIP, PAD_WIDTH, STROKE, Box, approaches_clear, gripper_boxes
+from zap.verify.gripper import (
+    PAD_HALF_WIDTH,
+    STROKE,
+    Box,
+    approaches_clear,
+    fingertip_front,
+    fingertip_reach,
+    gripper_boxes,
+)
 from zap.verify.raycast import EPS
 from zap.verify.sweep import PartGeometry
 
@@ -148,7 +156,8 @@ def antipodal_grasps(geom: PartGeometry, friction: float, clearance: float,
 
 def _flush_tips(local: np.ndarray, width: float, phis: np.ndarray, touch: float) -> np.ndarray:
     """How far (metres, <= 0) to move each approach's grasp along its approach so that the
-    fingertips stop at the front of the material the pads hold, not :data:`PAD_TIP` past it.
+    fingertips stop at the front of the material the pads hold, not past it (as far as
+    the contacts stay on the pads: :func:`~zap.verify.gripper.fingertip_reach`).
 
     ``local`` are the part's points as (along the closing axis, u1, u2) from the contact
     centre. A real grasp sets its depth this way: a thin part lying on another is held
@@ -161,9 +170,10 @@ def _flush_tips(local: np.ndarray, width: float, phis: np.ndarray, touch: float)
     a, b = local[band, 1][None, :], local[band, 2][None, :]
     c, s = np.cos(phis)[:, None], np.sin(phis)[:, None]
     z, y = c * a + s * b, s * a - c * b
-    on_pad = np.abs(y) < 0.5 * PAD_WIDTH
+    on_pad = np.abs(y) < PAD_HALF_WIDTH
     front = np.where(on_pad, z, -np.inf).max(axis=1)
-    return np.where(np.isfinite(front), np.minimum(front - PAD_TIP, 0.0), 0.0)
+    shift = np.clip(front - fingertip_front(width), -fingertip_reach(width), 0.0)
+    return np.where(np.isfinite(front), shift, 0.0)
 
 
 def _hull_contacts(geom: PartGeometry, rng: np.random.Generator, touch: float):

@@ -23,6 +23,7 @@ import numpy as np
 
 STROKE = 0.085
 PAD_WIDTH = 0.022  # along y
+PAD_HALF_WIDTH = 0.5 * PAD_WIDTH
 PAD_THICKNESS = 0.008  # along x, outside each contact
 PAD_TIP = 0.003  # how far the pad reaches past the contact points along the approach
 PAD_LENGTH = 0.038  # along z
@@ -43,6 +44,18 @@ class Box:
         return np.array([[(self.lo, self.hi)[i][0], (self.lo, self.hi)[j][1],
                           (self.lo, self.hi)[k][2]]
                          for i in (0, 1) for j in (0, 1) for k in (0, 1)])
+
+
+def fingertip_front(width: float) -> float:
+    """How far (m) the fingertips reach past the contacts along the approach, at opening
+    ``width``, when the grasp centre is at the contacts' midpoint."""
+    return PAD_TIP
+
+
+def fingertip_reach(width: float) -> float:
+    """How far (m) the gripper may stand back along the approach from the contacts'
+    midpoint and still hold them on the pads, at opening ``width``."""
+    return PAD_TIP
 
 
 def gripper_boxes(width: float) -> list[Box]:
