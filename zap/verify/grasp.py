@@ -15,12 +15,21 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+import trimesh
+from scipy.spatial import cKDTree
 
-from zap.verify.gripper import STROKE, Box, any_point_in_boxes, gripper_boxes, reach
+from zap.verify.gripper import (
+    PAD_HALF_WIDTH,
+    STROKE,
+    Box,
+    approaches_clear,
+    fingertip_front,
+    fingertip_reach,
+    gripper_boxes,
+)
 from zap.verify.raycast import EPS
 from zap.verify.sweep import PartGeometry
 
-_REACH = reach()
 #: Contact samples tried per part, approach directions per contact pair, grasps kept per part.
 SEED_CONTACTS = 300
 APPROACHES = 8
@@ -29,6 +38,10 @@ MAX_GRASPS = 96
 SELF_POINTS = 4000
 #: Narrowest jaw opening accepted (metres): thinner features are not held reliably.
 MIN_WIDTH = 0.002
+#: Seeds on the convex hull (flat-pad contacts) and how near the part's material must be
+#: to a hull contact (metres) for the pad to bear on it (a thread's depth, a tooth's tip).
+HULL_SEEDS = 150
+TOUCH = 0.0015
 
 
 @dataclass(frozen=True)
@@ -69,7 +82,7 @@ class Grasp:
 
 def antipodal_grasps(geom: PartGeometry, friction: float, clearance: float,
                      seed: int = 0) -> list[Grasp]:
-    """Up to :data:`MAX_GRASPS` grasps, those nearest the centre of mass first.
+    """Up to :data:`MAX_GRASPS` grasps spread over the part, those nearest the centre of mass first.
 
     ``clearance`` shrinks the gripper's boxes for the self-check (pads touch the part).
     """
@@ -82,61 +95,158 @@ def antipodal_grasps(geom: PartGeometry, friction: float, clearance: float,
     cos_cone = np.cos(np.arctan(max(friction, 0.0)))
     ok = prim >= 0
     far_normals = geom.scene.normals[np.where(ok, prim, 0)]
+    hull = _hull_contacts(geom, rng, max(clearance, TOUCH))
+    if hull is not None:
+        points, inward, dist, far_normals = (np.vstack([points, hull[0]]),
+                                             np.vstack([inward, hull[1]]),
+                                             np.concatenate([dist, hull[2]]),
+                                             np.vstack([far_normals, hull[3]]))
+        ok = np.concatenate([ok, hull[4]])
     # The closing line is -n1 by construction; it must lie in the far contact's cone too.
     ok &= np.einsum("ij,ij->i", far_normals, inward) >= cos_cone - 1e-9
     ok &= (dist >= MIN_WIDTH) & (dist <= STROKE)
+    half = np.where(ok, 0.5 * dist, 0.0)
+    keep = _distinct_pairs(points + inward * half[:, None], inward, dist, ok)
+    if len(keep) == 0:
+        return []
     centre_of_mass = np.asarray(geom.mesh.center_mass if geom.mesh.is_watertight
                                 else geom.mesh.centroid, dtype=float)
+    centres = points[keep] + inward[keep] * (0.5 * dist[keep])[:, None]
+    closings, widths = inward[keep], dist[keep]
+    e1 = np.cross(closings, np.eye(3)[np.argmin(np.abs(closings), axis=1)])
+    e1 /= np.linalg.norm(e1, axis=1, keepdims=True)
+    e2 = np.cross(closings, e1)
+    phis = 2 * np.pi * np.arange(APPROACHES) / APPROACHES
+    # Every (contact pair, approach) candidate, nearest the centre of mass first.
+    pair = np.repeat(np.arange(len(keep)), APPROACHES)
+    approach_index = np.tile(np.arange(APPROACHES), len(keep))
+    phi = phis[approach_index]
+    approaches = np.cos(phi)[:, None] * e1[pair] + np.sin(phi)[:, None] * e2[pair]
+    near_com = np.linalg.norm(centres[pair] - centre_of_mass, axis=1)
+    order = np.argsort(near_com, kind="stable")
+    pair, approaches, near_com = pair[order], approaches[order], near_com[order]
+    approach_index = approach_index[order]
     # The part's own samples for the self-check, thinned like the placed parts' (gripper.py).
     own = samples.points[::max(1, int(np.ceil(len(samples) / SELF_POINTS)))]
-    found: list[tuple[float, Grasp]] = []
-    seen: list[tuple[np.ndarray, np.ndarray]] = []
-    for k in np.flatnonzero(ok):
-        width = float(dist[k])
-        centre = points[k] + inward[k] * (0.5 * width)
-        closing = inward[k]
-        if any(np.linalg.norm(centre - c) < 0.25 * max(width, 0.01) and abs(closing @ u) > 0.95
-               for c, u in seen):
-            continue  # nearly the same grasp as one already kept
-        seen.append((centre, closing))
-        e1 = np.cross(closing, np.eye(3)[int(np.argmin(np.abs(closing)))])
-        e1 /= np.linalg.norm(e1)
-        e2 = np.cross(closing, e1)
-        boxes = gripper_boxes(width)
-        rel = own - centre
-        reach = np.linalg.norm(rel, axis=1) <= _REACH + width
-        rel = rel[reach]
-        along, u1, u2 = rel @ closing, rel @ e1, rel @ e2
-        for phi in 2 * np.pi * np.arange(APPROACHES) / APPROACHES:
-            approach = np.cos(phi) * e1 + np.sin(phi) * e2
-            grasp = Grasp(centre, closing, approach, width)
-            # Gripper-frame coordinates: x = closing, z = approach, y = z x x.
-            z = np.cos(phi) * u1 + np.sin(phi) * u2
-            y = np.sin(phi) * u1 - np.cos(phi) * u2
-            if any_point_in_boxes(np.column_stack([along, y, z]), boxes, clearance):
-                continue  # the gripper would cut into the part it holds
-            found.append((float(np.linalg.norm(centre - centre_of_mass)), grasp))
-    found.sort(key=lambda t: t[0])
-    return [g for _, g in sorted(_spread(found, MAX_GRASPS), key=lambda t: t[0])]
 
+    verdicts: dict[int, np.ndarray] = {}
+    shifts: dict[int, np.ndarray] = {}
 
-def _spread(found: list[tuple[float, Grasp]], limit: int) -> list[tuple[float, Grasp]]:
-    """At most ``limit`` grasps spread over the part and the approach directions.
+    def holds_clear(c: int) -> bool:
+        """The gripper of candidate ``c`` cuts nothing of the part it holds (all approaches of
+        its contact pair are tested at once, the first time one of them is asked)."""
+        k = int(pair[c])
+        if k not in verdicts:
+            basis = np.column_stack([closings[k], e1[k], e2[k]])
+            local = own @ basis - centres[k] @ basis
+            shifts[k] = _flush_tips(local, float(widths[k]), phis, max(clearance, TOUCH))
+            verdicts[k] = approaches_clear(local[:, 0], local[:, 1], local[:, 2], phis,
+                                           gripper_boxes(float(widths[k])), clearance,
+                                           z_offset=-shifts[k])
+        return bool(verdicts[k][approach_index[c]])
 
-    Farthest-point selection from the grasp nearest the centre of mass: which
-    grasps the placed parts will block is unknown here, so the kept ones should
-    differ as much as possible (not be 48 variants of the best one).
-    """
-    if len(found) <= limit:
-        return found
-    centres = np.array([g.center for _, g in found])
     size = float(np.ptp(centres, axis=0).max()) or 1.0
-    keys = np.hstack([centres / size, np.array([g.approach for _, g in found]),
-                      0.5 * np.array([g.closing_axis for _, g in found])])
-    chosen = [0]
-    dist = np.linalg.norm(keys - keys[0], axis=1)
-    while len(chosen) < limit:
-        nxt = int(np.argmax(dist))
+    keys = np.hstack([centres[pair] / size, approaches, 0.5 * closings[pair]])
+    chosen = _spread(keys, MAX_GRASPS, holds_clear)
+    found = [(float(near_com[c]),
+              Grasp(centres[pair[c]] + shifts[int(pair[c])][approach_index[c]] * approaches[c],
+                    closings[pair[c]], approaches[c], float(widths[pair[c]]))) for c in chosen]
+    return [g for _, g in sorted(found, key=lambda t: t[0])]
+
+
+def _flush_tips(local: np.ndarray, width: float, phis: np.ndarray, touch: float) -> np.ndarray:
+    """How far (metres, <= 0) to move each approach's grasp along its approach so that the
+    fingertips stop at the front of the material the pads hold, not past it (as far as
+    the contacts stay on the pads: :func:`~zap.verify.gripper.fingertip_reach`).
+
+    ``local`` are the part's points as (along the closing axis, u1, u2) from the contact
+    centre. A real grasp sets its depth this way: a thin part lying on another is held
+    by its upper edge with the fingertips just clear of what is under it. Where the
+    held material reaches past the tips anyway (a long shaft), nothing moves.
+    """
+    band = np.abs(np.abs(local[:, 0]) - 0.5 * width) <= touch
+    if not band.any():
+        return np.zeros(len(phis))
+    a, b = local[band, 1][None, :], local[band, 2][None, :]
+    c, s = np.cos(phis)[:, None], np.sin(phis)[:, None]
+    z, y = c * a + s * b, s * a - c * b
+    on_pad = np.abs(y) < PAD_HALF_WIDTH
+    front = np.where(on_pad, z, -np.inf).max(axis=1)
+    shift = np.clip(front - fingertip_front(width), -fingertip_reach(width), 0.0)
+    return np.where(np.isfinite(front), shift, 0.0)
+
+
+def _hull_contacts(geom: PartGeometry, rng: np.random.Generator, touch: float):
+    """Flat-pad contacts: pairs of opposite faces of the part's convex hull.
+
+    A 2F-85 pad is flat, so it rests on the part's supporting plane, not on the
+    surface normal under one point: a thread is held by its crests, a gear by its
+    tooth tips, although no surface point of their flanks is antipodal to another.
+    A seed on a hull face is kept only where the part's own material lies within
+    ``touch`` of it (so the pad does not bridge a gap it would sink into); the opposite
+    contact is where the closing line leaves the hull, and needs material too.
+    Returns (points, closing directions, widths, far normals, valid) or None.
+    """
+    try:
+        hull = geom.mesh.convex_hull
+    except Exception:  # noqa: BLE001 - a degenerate hull: the surface seeds alone
+        return None
+    if len(hull.faces) == 0:
+        return None
+    points, faces = trimesh.sample.sample_surface(hull, HULL_SEEDS, seed=int(rng.integers(1 << 31)))
+    normals = hull.face_normals
+    inward = -normals[faces]
+    offsets = np.einsum("ij,ij->i", normals, hull.triangles[:, 0])
+    along = inward @ normals.T  # (seeds, faces): > 0 where the line leaves through the face
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.where(along > 1e-9, (offsets[None, :] - points @ normals.T) / along, np.inf)
+    t[t <= EPS] = np.inf
+    exit_face = np.argmin(t, axis=1)
+    width = t[np.arange(len(points)), exit_face]
+    far = points + inward * np.where(np.isfinite(width), width, 0.0)[:, None]
+    tree = cKDTree(geom.samples.points)
+    near_here, _ = tree.query(points, distance_upper_bound=touch)
+    near_there, _ = tree.query(far, distance_upper_bound=touch)
+    valid = np.isfinite(width) & np.isfinite(near_here) & np.isfinite(near_there)
+    return points, inward, np.where(valid, width, np.inf), normals[exit_face], valid
+
+
+def _distinct_pairs(centres: np.ndarray, closings: np.ndarray, widths: np.ndarray,
+                    ok: np.ndarray) -> np.ndarray:
+    """Indices of the valid contact pairs, dropping one nearly the same as an earlier kept one
+    (centre within a quarter of its width, closing axes within about 18 degrees)."""
+    kept: list[int] = []
+    for k in np.flatnonzero(ok):
+        if kept:
+            near = (np.linalg.norm(centres[kept] - centres[k], axis=1)
+                    < 0.25 * max(float(widths[k]), 0.01))
+            if np.any(near & (np.abs(closings[kept] @ closings[k]) > 0.95)):
+                continue
+        kept.append(int(k))
+    return np.asarray(kept, dtype=int)
+
+
+def _spread(keys: np.ndarray, limit: int, acceptable) -> list[int]:
+    """At most ``limit`` acceptable candidates spread over the part and the approach directions.
+
+    Farthest-point selection from the first candidate (the caller sorts them, nearest
+    the centre of mass first): which grasps the placed parts will block is unknown
+    here, so the kept ones should differ as much as possible (not be 48 variants of the
+    best one). ``acceptable`` (the self-collision test, the costly part) is asked only
+    of the candidates the selection reaches; a refused one is struck out, so the result
+    is the farthest-point selection over the acceptable candidates alone.
+    """
+    alive = np.ones(len(keys), dtype=bool)
+    dist = np.full(len(keys), np.inf)
+    chosen: list[int] = []
+    first = True
+    while len(chosen) < limit and alive.any():
+        nxt = int(np.flatnonzero(alive)[0]) if first else int(np.argmax(np.where(alive, dist,
+                                                                                  -1.0)))
+        alive[nxt] = False
+        if not acceptable(nxt):
+            continue
+        first = False
         chosen.append(nxt)
         dist = np.minimum(dist, np.linalg.norm(keys - keys[nxt], axis=1))
-    return [found[k] for k in chosen]
+    return chosen

@@ -23,6 +23,7 @@ import numpy as np
 
 STROKE = 0.085
 PAD_WIDTH = 0.022  # along y
+PAD_HALF_WIDTH = 0.5 * PAD_WIDTH
 PAD_THICKNESS = 0.008  # along x, outside each contact
 PAD_TIP = 0.003  # how far the pad reaches past the contact points along the approach
 PAD_LENGTH = 0.038  # along z
@@ -45,6 +46,18 @@ class Box:
                          for i in (0, 1) for j in (0, 1) for k in (0, 1)])
 
 
+def fingertip_front(width: float) -> float:
+    """How far (m) the fingertips reach past the contacts along the approach, at opening
+    ``width``, when the grasp centre is at the contacts' midpoint."""
+    return PAD_TIP
+
+
+def fingertip_reach(width: float) -> float:
+    """How far (m) the gripper may stand back along the approach from the contacts'
+    midpoint and still hold them on the pads, at opening ``width``."""
+    return PAD_TIP
+
+
 def gripper_boxes(width: float) -> list[Box]:
     """Pads, fingers and palm at jaw opening ``width`` (the pads' inner faces at +-width/2)."""
     half = 0.5 * width
@@ -61,12 +74,6 @@ def gripper_boxes(width: float) -> list[Box]:
     boxes.append(Box(np.array([-px, -PALM_HALF[1], palm_z[0]]),
                      np.array([px, PALM_HALF[1], palm_z[1]])))
     return boxes
-
-
-def reach() -> float:
-    """Farthest any point of the gripper gets from the grasp centre at zero opening (metres)."""
-    corners = np.vstack([b.corners() for b in gripper_boxes(0.0)])
-    return float(np.linalg.norm(corners, axis=1).max())
 
 
 def swept_hits(local: np.ndarray, step: np.ndarray, boxes: list[Box], shrink: float) -> np.ndarray:
@@ -107,3 +114,38 @@ def any_point_in_boxes(local: np.ndarray, boxes: list[Box], shrink: float) -> bo
         else:
             return True
     return False
+
+
+def approaches_clear(along: np.ndarray, u1: np.ndarray, u2: np.ndarray, phis: np.ndarray,
+                     boxes: list[Box], shrink: float,
+                     z_offset: np.ndarray | None = None) -> np.ndarray:
+    """For each approach angle, is no point strictly inside a (shrunk) box?
+
+    The points are given by their coordinate ``along`` the closing axis (the gripper's
+    x) and two coordinates ``u1``, ``u2`` across it; approach ``phi`` puts the gripper's z
+    at cos(phi) u1 + sin(phi) u2 and its y at sin(phi) u1 - cos(phi) u2. The x test and
+    the distance to the grasp centre do not depend on the approach, so each box first
+    keeps the points within its x slab and at least as far as its nearest point (few,
+    usually: the part lies between the pads, short of the palm) and only those are turned.
+    ``z_offset`` (per approach) moves the points along z, i.e. the gripper back along its
+    approach by that much.
+    """
+    clear = np.ones(len(phis), dtype=bool)
+    c, s = np.cos(phis)[:, None], np.sin(phis)[:, None]
+    offset = np.zeros((len(phis), 1)) if z_offset is None else np.asarray(z_offset)[:, None]
+    # Turning about x keeps a point's distance to the x axis, so a point farther than
+    # that from every box at every approach is skipped (the palm, for small parts).
+    radius = np.sqrt(u1**2 + u2**2)
+    reach_lo, reach_hi = float(offset.min()), float(offset.max())
+    for box in boxes:
+        lo, hi = box.lo + shrink, box.hi - shrink
+        z_span = (lo[2] - reach_hi, hi[2] - reach_lo)
+        nearest = float(np.hypot(np.clip(0.0, lo[1], hi[1]), np.clip(0.0, *z_span)))
+        slab = (along > lo[0]) & (along < hi[0]) & (radius >= nearest)
+        if not slab.any():
+            continue
+        a, b = u1[slab][None, :], u2[slab][None, :]
+        z = c * a + s * b + offset
+        y = s * a - c * b
+        clear &= ~np.any((y > lo[1]) & (y < hi[1]) & (z > lo[2]) & (z < hi[2]), axis=1)
+    return clear
