@@ -129,6 +129,17 @@ def test_console_script_prints_no_traceback(tmp_path: Path) -> None:
     assert "Traceback" not in proc.stderr and proc.stderr.count("\n") == 1
 
 
+@pytest.mark.slow
+def test_output_piped_into_head_ends_quietly(good: Path) -> None:
+    """`zap info --json DIR | head -1`: the reader leaves early; no BrokenPipe traceback."""
+    proc = subprocess.Popen([sys.executable, "-m", "zap.cli.main", "info", "--json", str(good)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    assert proc.stdout.read(1) == b"{"
+    proc.stdout.close()  # what head does after its first line
+    err = proc.stderr.read().decode()
+    assert proc.wait() == 0 and "Traceback" not in err and "BrokenPipe" not in err
+
+
 def test_nan_vertices_are_an_error_naming_the_file(good: Path, capsys) -> None:
     """Issue 12.9: trimesh's processing would drop them (and their faces) without a word."""
     text = (good / "1.obj").read_text().splitlines()

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 import traceback
 
@@ -72,6 +73,10 @@ def main(argv: list[str] | None = None) -> int:
     except ZapError as exc:
         print(f"zap {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # the reader (``| head``) left: stop quietly, as Unix tools do
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # Python's exit flush must not raise again
+        return 0
     except OSError as exc:  # a file the user named could not be read or written
         where = f"{exc.filename}: " if exc.filename else ""
         print(f"zap {args.command}: error: {where}{exc.strerror or exc} (check that the path "
