@@ -214,16 +214,20 @@ def _hull_contacts(geom: PartGeometry, rng: np.random.Generator, touch: float):
 def _distinct_pairs(centres: np.ndarray, closings: np.ndarray, widths: np.ndarray,
                     ok: np.ndarray) -> np.ndarray:
     """Indices of the valid contact pairs, dropping one nearly the same as an earlier kept one
-    (centre within a quarter of its width, closing axes within about 18 degrees)."""
-    kept: list[int] = []
-    for k in np.flatnonzero(ok):
-        if kept:
-            near = (np.linalg.norm(centres[kept] - centres[k], axis=1)
-                    < 0.25 * max(float(widths[k]), 0.01))
-            if np.any(near & (np.abs(closings[kept] @ closings[k]) > 0.95)):
-                continue
-        kept.append(int(k))
-    return np.asarray(kept, dtype=int)
+    (centre within a quarter of its width, at least 2.5 mm, closing axes within about 18
+    degrees)."""
+    valid = np.flatnonzero(ok)
+    if len(valid) == 0:
+        return valid
+    radius = 0.25 * np.maximum(widths[valid], 0.01)
+    tree = cKDTree(centres[valid])
+    near = tree.query_ball_point(centres[valid], radius)
+    kept = np.zeros(len(valid), dtype=bool)
+    for n, others in enumerate(near):
+        if not any(kept[m] and abs(float(closings[valid[m]] @ closings[valid[n]])) > 0.95
+                   for m in others if m < n):
+            kept[n] = True
+    return valid[kept]
 
 
 def _spread(keys: np.ndarray, limit: int, acceptable) -> list[int]:
