@@ -22,7 +22,7 @@ RANDOM_TRIALS = 200
 #: Verifier calls the physical reference search may spend per orientation (the greedy
 #: disassembly usually needs about one per part; stability is not monotone, so the
 #: depth-first fallback can need more than under geometry alone).
-PHYSICAL_BUDGET = 3000
+PHYSICAL_BUDGET = 800
 
 
 @dataclass
