@@ -84,3 +84,48 @@ def test_timing_respects_joint_limits():
     assert speeds.max() <= robot.ARM.joint_speed * 1.01
     tool_speed = np.linalg.norm(np.diff(tool, axis=0), axis=1) / np.diff(ts)
     assert tool_speed.max() <= robot.ARM.tool_speed * 1.01
+
+
+def _gripper_hulls(model) -> dict[str, np.ndarray]:
+    """Points on and inside each gripper collision geom's convex hull (what MuJoCo collides),
+    in the TCP frame, at the model's current opening."""
+    import mujoco
+    import trimesh
+
+    m, d = model.model, model.data
+    mujoco.mj_kinematics(m, d)
+    tcp = model.site_pose("grip/tcp")
+    out = {}
+    for g in sorted(model.gripper_geoms):
+        if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH:
+            mid = m.geom_dataid[g]
+            local = m.mesh_vert[m.mesh_vertadr[mid]:m.mesh_vertadr[mid] + m.mesh_vertnum[mid]]
+        else:
+            s = m.geom_size[g]
+            local = np.array([[i * s[0], j * s[1], k * s[2]] for i in (-1, 1) for j in (-1, 1) for k in (-1, 1)])
+        world = local @ d.geom_xmat[g].reshape(3, 3).T + d.geom_xpos[g]
+        hull = trimesh.convex.convex_hull((world - tcp[:3, 3]) @ tcp[:3, :3])
+        pts = np.vstack([hull.vertices, hull.sample(400, seed=0)])
+        out[m.geom(g).name] = pts
+    return out
+
+
+def test_verifier_boxes_contain_the_gripper_collision_geoms(cell):
+    """The verifier's gripper (zap.verify.gripper) bounds the 2F-85 the rehearsal collides, at
+    several openings, and no more than a few mm beyond its reach: grasps the planner accepts
+    are ones these fingers can make."""
+    from zap.verify.gripper import gripper_boxes
+
+    model, _ = cell
+    for width in (0.004, 0.0237, 0.04, 0.061, 0.077, 0.085):
+        model.set_gripper(width)
+        boxes = gripper_boxes(width)
+        lo, hi = np.array([b.lo for b in boxes]), np.array([b.hi for b in boxes])
+        pts = np.vstack(list(_gripper_hulls(model).values()))
+        tol = 3e-4  # the opening is interpolated from the measured linkage table
+        inside = np.all((pts[:, None, :] >= lo - tol) & (pts[:, None, :] <= hi + tol), axis=2).any(axis=1)
+        assert inside.all(), f"width {width}: {pts[~inside][:3]} outside the verifier's boxes"
+        # and tight: the fingertips' reach along the approach within 2 mm, the linkage's
+        # sideways (a linear bound in the opening) within 4 mm
+        assert hi[:, 2].max() - pts[:, 2].max() < 0.002
+        assert pts[:, 0].min() - lo[:, 0].min() < 0.004

@@ -25,6 +25,7 @@ import trimesh
 
 from zap.errors import ZapError
 from zap.execute.robot import GRIPPER
+from zap.verify.gripper import TIP_TOP, fingertip_reach, pad_contact
 
 #: The pads close this far past the part's width (m): how tightly the part is squeezed.
 SQUEEZE = 0.002
@@ -75,6 +76,50 @@ class Grasp:
     @property
     def closed_width(self) -> float:
         return max(0.0, self.width - SQUEEZE)
+
+
+#: Gap (m) the fingertips of a grasp from above keep to the surface the part lies on.
+TABLE_GAP = 0.0005
+
+
+def grasps_from_above(mesh: trimesh.Trimesh, pose: np.ndarray) -> list[Grasp]:
+    """Grasps straight down on the part lying at ``pose`` (cell frame), in its mesh frame.
+
+    Why: the candidates of :func:`candidate_grasps` know nothing of how a part lies, and a
+    part lying flat (a 7 mm axle) is only picked from above, by the fingertips: the
+    pads close across each horizontal axis of its footprint that the stroke spans, on
+    the contacts at mid-height (at most 15 mm below the top), the gripper standing back
+    so the fingertips stop :data:`TABLE_GAP` above the part's lowest point, as long as
+    the contacts stay on the pads (:func:`zap.verify.gripper.fingertip_reach`).
+    """
+    rot, shift = np.asarray(pose)[:3, :3], np.asarray(pose)[:3, 3]
+    verts = np.asarray(mesh.vertices) @ rot.T + shift
+    flat = verts[:, :2] - verts[:, :2].mean(axis=0)
+    _, _, axes = np.linalg.svd(flat, full_matrices=False)  # the footprint's principal axes
+    closings = [axes[0], axes[1]]
+    narrow = float(np.ptp(flat @ axes[1]))
+    for phi in np.radians(np.arange(15.0, 180.0, 15.0)):  # a round footprint: any direction
+        d = np.cos(phi) * axes[0] + np.sin(phi) * axes[1]
+        if np.ptp(flat @ d) <= 1.02 * narrow:
+            closings.append(d)
+    low, top = float(verts[:, 2].min()), float(verts[:, 2].max())
+    contact = max((low + top) / 2, top - 0.015)
+    out = []
+    for d in sorted(closings, key=lambda d: float(np.ptp(flat @ d))):
+        along = flat @ d
+        width = float(np.ptp(along))
+        if width > GRIPPER.stroke - OPEN_MARGIN:
+            continue
+        tip = pad_contact(max(0.0, width - SQUEEZE))[1] + TIP_TOP  # the closed pads' end
+        back = max(0.0, low + TABLE_GAP + tip - contact)
+        if back > fingertip_reach(width):
+            continue  # the contacts would be off the pads' ends
+        mid = verts[:, :2].mean(axis=0) + d * (along.min() + along.max()) / 2
+        centre = np.array([*mid, contact + back])
+        closing = np.array([*d, 0.0])
+        out.append(Grasp(tuple(rot.T @ (centre - shift)), tuple(rot.T @ closing),
+                         tuple(rot.T @ np.array([0.0, 0.0, -1.0])), width))
+    return out
 
 
 #: Surface samples tried for antipodal grasps, and the most antipodal pairs kept.

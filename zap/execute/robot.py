@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import ur_analytic_ik
 
-from zap.verify.gripper import STROKE
+from zap.verify.gripper import FINGER_ANGLES, PAD_TRACK, STROKE
 
 ASSETS = Path(__file__).parent / "assets"
 JOINTS = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
@@ -49,8 +49,9 @@ class GripperSpec:
     stroke: float = STROKE
     tcp_offset: float = 0.145
     # finger_joint angle (rad) -> opening between the pads (m), measured on the MJCF linkage
-    angles: tuple[float, ...] = (0.0, 0.2, 0.4, 0.6, 0.8)
-    widths: tuple[float, ...] = (0.086, 0.0674, 0.0466, 0.0243, 0.0015)
+    # (:data:`zap.verify.gripper.PAD_TRACK`, the verifier's gripper boxes follow the same table)
+    angles: tuple[float, ...] = FINGER_ANGLES
+    widths: tuple[float, ...] = tuple(2 * x for x, _ in PAD_TRACK)
     # the mimic joints of the 2F-85 linkage, as (joint, factor) on finger_joint
     linkage: tuple[tuple[str, float], ...] = (
         ("finger_joint", 1.0), ("right_outer_knuckle_joint", 1.0),

@@ -25,7 +25,7 @@ import trimesh
 
 from zap.execute import robot
 from zap.execute.cell import CellConfig, CellModel
-from zap.execute.grasps import Grasp, candidate_grasps
+from zap.execute.grasps import Grasp, candidate_grasps, grasps_from_above
 from zap.execute.motions import (
     Carry,
     CellState,
@@ -244,31 +244,43 @@ class MotionPlanner:
         staged = self.poses.pop(part)
         self._apply_poses()
         grasps = [step.grasp]
-        if self.replace_grasps:  # the plan's grasp first, then the others nearest its approach
+        if self.replace_grasps:
+            # the plan's grasp first, then those that pick the part as it lies, then the
+            # other candidates nearest the plan's approach
             others = candidate_grasps(self.meshes[part])
             others.sort(key=lambda g: -float(np.dot(g.approach, step.grasp.approach)))
-            grasps += others
-        first_why = ""
+            grasps += grasps_from_above(self.meshes[part], staged) + others
+        first_why, segs = "", None
         for grasp in grasps:
             tcp_path = [p @ grasp.tcp_in_part() for p in part_poses]
             carry = Carry(part, np.linalg.inv(grasp.tcp_in_part()))
+            self.poses.pop(part, None)
+            self._apply_poses()
             insertion, why = self._insertion(tcp_path, part_poses, grasp, carry, insert_allowed, label)
-            if insertion is not None:
+            if insertion is None:
+                first_why = first_why or why
+                continue
+            # 2. the pick with this grasp, else (the plan's grasp) a regrasp through a stable pose
+            self.poses[part] = staged
+            picked = self._pick(part, grasp, f"{label} pick")
+            if not isinstance(picked, str):
+                segs = picked[0]
                 break
-            first_why = first_why or why
-        if insertion is None:
+            if grasp is step.grasp:
+                try:
+                    segs = self._regrasp(part, grasp, label, picked, motions)
+                    break
+                except StepFailure as exc:
+                    first_why = first_why or str(exc)
+                    if not self.replace_grasps:
+                        raise
+            first_why = first_why or picked
+        if segs is None:
             raise StepFailure(first_why)
         if grasp is not step.grasp:
             motions.grasp = grasp
             motions.regrasps.append(f"the plan's grasp was replaced ({first_why})")
         q_pre = insertion[0].q[0]
-        # 2. the pick with the plan's grasp, else a regrasp through a stable pose
-        self.poses[part] = staged
-        picked = self._pick(part, grasp, f"{label} pick")
-        if isinstance(picked, str):
-            segs = self._regrasp(part, grasp, label, picked, motions)
-        else:
-            segs, _ = picked
         motions.pick_grasp = motions.pick_grasp or grasp
         q_lifted = segs[-1].q[-1]
         # 3. transfer with the part to the pre-insertion pose
@@ -376,7 +388,7 @@ class MotionPlanner:
             if blocked:
                 reasons.append(f"pose {k + 1}: the plan's grasp is blocked there too ({blocked})")
                 continue
-            for alt in candidate_grasps(mesh):
+            for alt in grasps_from_above(mesh, staged) + candidate_grasps(mesh):
                 self.poses[part] = down
                 self._apply_poses()
                 if self._grasp_blocked(down, alt):

@@ -16,7 +16,7 @@ from functools import cached_property
 
 import numpy as np
 
-from zap.verify.gripper import STROKE, Box, any_point_in_boxes, gripper_boxes, reach
+from zap.verify.gripper import STROKE, Box, any_point_in_boxes, fingertip_reach, gripper_boxes, reach
 from zap.verify.raycast import EPS
 from zap.verify.sweep import PartGeometry
 
@@ -25,6 +25,10 @@ _REACH = reach()
 SEED_CONTACTS = 300
 APPROACHES = 8
 MAX_GRASPS = 96
+#: How far (m) the gripper may stand back along the approach from the contacts' midpoint, so
+#: that the part is held near the fingertips (a small part on a plate, a shaft's end): the
+#: pads reach ~18 mm past their centre, and a grasp on a low part needs them to stop short.
+TIP_OFFSETS = (0.0, 0.008, 0.014)
 #: Own surface samples the self-collision test uses, at most.
 SELF_POINTS = 4000
 #: Narrowest jaw opening accepted (metres): thinner features are not held reliably.
@@ -71,6 +75,9 @@ def antipodal_grasps(geom: PartGeometry, friction: float, clearance: float,
                      seed: int = 0) -> list[Grasp]:
     """Up to :data:`MAX_GRASPS` grasps, those nearest the centre of mass first.
 
+    Each contact pair and approach is tried with the pads centred on the contacts and
+    standing back by each of :data:`TIP_OFFSETS` that keeps the contacts on the pads; the
+    grasp's ``center`` is the gripper's (between the pads' centres), not the contacts'.
     ``clearance`` shrinks the gripper's boxes for the self-check (pads touch the part).
     """
     samples = geom.samples
@@ -104,18 +111,20 @@ def antipodal_grasps(geom: PartGeometry, friction: float, clearance: float,
         e2 = np.cross(closing, e1)
         boxes = gripper_boxes(width)
         rel = own - centre
-        reach = np.linalg.norm(rel, axis=1) <= _REACH + width
+        offsets = [s for s in TIP_OFFSETS if s <= fingertip_reach(width)]
+        reach = np.linalg.norm(rel, axis=1) <= _REACH + width + max(offsets)
         rel = rel[reach]
         along, u1, u2 = rel @ closing, rel @ e1, rel @ e2
         for phi in 2 * np.pi * np.arange(APPROACHES) / APPROACHES:
             approach = np.cos(phi) * e1 + np.sin(phi) * e2
-            grasp = Grasp(centre, closing, approach, width)
             # Gripper-frame coordinates: x = closing, z = approach, y = z x x.
             z = np.cos(phi) * u1 + np.sin(phi) * u2
             y = np.sin(phi) * u1 - np.cos(phi) * u2
-            if any_point_in_boxes(np.column_stack([along, y, z]), boxes, clearance):
-                continue  # the gripper would cut into the part it holds
-            found.append((float(np.linalg.norm(centre - centre_of_mass)), grasp))
+            for back in offsets:
+                if any_point_in_boxes(np.column_stack([along, y, z + back]), boxes, clearance):
+                    continue  # the gripper would cut into the part it holds
+                grasp = Grasp(centre - back * approach, closing, approach, width)
+                found.append((float(np.linalg.norm(centre - centre_of_mass)) + back, grasp))
     found.sort(key=lambda t: t[0])
     return [g for _, g in sorted(_spread(found, MAX_GRASPS), key=lambda t: t[0])]
 

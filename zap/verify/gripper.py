@@ -1,18 +1,25 @@
 """The Robotiq 2F-85 as a few boxes, and what such boxes sweep into when they move with a part.
 
 Why boxes: the grasp check runs thousands of times per plan and needs only "does
-the gripper cut into a placed part or the table"; three boxes per side (pad,
-finger, palm) bound the real gripper's volume near the part, and point-in-box
+the gripper cut into a placed part or the table"; four boxes per side (fingertip,
+finger, linkage) plus the palm bound the real gripper's volume, and point-in-box
 tests on the placed parts' surface samples are a few vector operations.
 
-Dimensions (metres) from the 2F-85 datasheet: 85 mm stroke (jaw opening
-0-85 mm), 22 mm wide finger pads; the pad length, finger thickness and the palm
-box are rounded up from the product drawing so the model over- rather than
-under-approximates. They are named constants, in one place.
+Where the numbers come from: measured once on the gripper model the robot cell
+uses (``zap/execute/assets/robotiq_2f85``, robosuite 1.5.2's 2F-85 MJCF) by
+sweeping its ``finger_joint`` over 0-0.8 rad and bounding, in the TCP frame, the
+convex hulls MuJoCo collides (a mesh geom collides as its hull). The inner finger
+and its pad *translate* as the gripper opens (the linkage is a parallelogram),
+dipping toward the palm on an arc (:data:`PAD_TRACK`); the knuckles and outer
+fingers swing outward. Every box carries :data:`MARGIN` beyond the measured hull
+except the pad's inner face, which is the contact. ``tests/test_execute_gripper.py``
+checks that these boxes contain the model's collision geoms at several openings,
+so the planner's grasps are ones the real fingers (the fingertips reach ~18 mm past
+the pad centre) can make.
 
-Gripper frame: origin at the grasp centre (between the pads), x along the
-closing axis, z along the approach (the fingers point along +z, the palm lies
-at negative z), y = z x x.
+Gripper frame (the TCP of the cell, ``zap.execute.robot``): origin at the grasp
+centre (between the pads), x along the closing axis, z along the approach (the
+fingers point along +z, the palm lies at negative z), y = z x x.
 """
 
 from __future__ import annotations
@@ -22,14 +29,33 @@ from dataclasses import dataclass
 import numpy as np
 
 STROKE = 0.085
-PAD_WIDTH = 0.022  # along y
-PAD_THICKNESS = 0.008  # along x, outside each contact
-PAD_TIP = 0.003  # how far the pad reaches past the contact points along the approach
-PAD_LENGTH = 0.038  # along z
-FINGER_THICKNESS = 0.014  # the linkage behind each pad, along x
-FINGER_LENGTH = 0.045  # along z, from the pad's back end to the palm
-PALM_HALF = (0.045, 0.030)  # half extents along x and y
-PALM_LENGTH = 0.080  # along z, behind the fingers
+#: Clearance (m) every box keeps beyond the measured collision hull (not on the pad face).
+MARGIN = 0.0005
+#: ``finger_joint`` angle (rad) -> the left pad's contact point (x = half the opening, z) in
+#: the TCP frame (m), measured on the MJCF linkage; the pads close at 0.8 rad.
+FINGER_ANGLES = (0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8)
+PAD_TRACK = ((0.04300, -0.01468), (0.03852, -0.01114), (0.03371, -0.00806), (0.02861, -0.00548),
+             (0.02329, -0.00343), (0.01778, -0.00191), (0.01215, -0.00096), (0.00646, -0.00057),
+             (0.00075, -0.00075))
+#: The translating finger (pad + inner finger hull), relative to its pad's contact point,
+#: x outward from the pad face: the fingertip above TIP_SPLIT, the thicker finger below it.
+TIP_SPLIT = -0.005
+TIP_TOP = 0.0187  # the pad's end, 18.7 mm past its contact point along the approach
+TIP_THICKNESS = 0.0192  # hull of the inner finger above TIP_SPLIT
+FINGER_BOTTOM = -0.0384
+FINGER_THICKNESS = 0.0312
+FINGER_HALF_WIDTH = 0.011  # the pad, along y (the inner finger is 15 mm wide)
+#: Pad length (m) a fingertip grasp keeps beyond its contacts toward the pad's end.
+PAD_ENGAGE = 0.003
+#: The swinging linkage (outer knuckle, outer finger, inner knuckle) of one side.
+LINK_TOP = -0.0195  # below the pad's contact point
+LINK_BOTTOM = -0.1002  # in the TCP frame
+LINK_INNER = 0.0067  # the inner knuckle's closest approach to the centre line (m)
+LINK_OUTER = (0.0614, 0.3012)  # outer x = a + b * (pad x)
+LINK_HALF_WIDTH = 0.0195  # the inner knuckle, along y
+#: The palm (hand base), fixed in the TCP frame: half extents in x and y, z range.
+PALM_HALF = (0.0425, 0.0375)
+PALM_Z = (-0.1478, -0.0550)
 
 
 @dataclass(frozen=True)
@@ -45,27 +71,45 @@ class Box:
                          for i in (0, 1) for j in (0, 1) for k in (0, 1)])
 
 
+def pad_contact(width: float) -> tuple[float, float]:
+    """Where the left pad's contact point is (x, z in the gripper frame) at opening ``width``:
+    x is half the opening, z follows the linkage's arc (:data:`PAD_TRACK`)."""
+    xs, zs = np.array(PAD_TRACK).T
+    half = 0.5 * float(width)
+    return half, float(np.interp(half, xs[::-1], zs[::-1]))
+
+
+def fingertip_reach(width: float) -> float:
+    """How far along the approach (m) the contacts may lie past the grasp centre and still be
+    on the pads at opening ``width``, :data:`PAD_ENGAGE` of pad to spare (a fingertip grasp)."""
+    return pad_contact(width)[1] + TIP_TOP - PAD_ENGAGE
+
+
 def gripper_boxes(width: float) -> list[Box]:
-    """Pads, fingers and palm at jaw opening ``width`` (the pads' inner faces at +-width/2)."""
-    half = 0.5 * width
-    pad_z = (PAD_TIP - PAD_LENGTH, PAD_TIP)
-    finger_z = (pad_z[0] - FINGER_LENGTH, pad_z[0])
-    palm_z = (finger_z[0] - PALM_LENGTH, finger_z[0])
+    """Fingertips, fingers, linkage and palm at jaw opening ``width`` (pad faces at +-width/2)."""
+    half, zp = pad_contact(width)
+    m = MARGIN
+    # (x from the centre line: inner, outer), half width along y, (z low, z high)
+    side_boxes = [
+        ((half, half + TIP_THICKNESS + m), FINGER_HALF_WIDTH + m, (zp + TIP_SPLIT, zp + TIP_TOP + m)),
+        ((half, half + FINGER_THICKNESS + m), FINGER_HALF_WIDTH + m,
+         (zp + FINGER_BOTTOM - m, zp + TIP_SPLIT)),
+        ((min(half, LINK_INNER) - m, LINK_OUTER[0] + LINK_OUTER[1] * half + m), LINK_HALF_WIDTH + m,
+         (LINK_BOTTOM - m, zp + LINK_TOP + m)),
+    ]
     boxes = []
     for side in (1.0, -1.0):
-        for thick, (z0, z1) in ((PAD_THICKNESS, pad_z), (FINGER_THICKNESS, finger_z)):
-            x = sorted((side * half, side * (half + thick)))
-            boxes.append(Box(np.array([x[0], -PAD_WIDTH / 2, z0]),
-                             np.array([x[1], PAD_WIDTH / 2, z1])))
-    px = max(PALM_HALF[0], half + FINGER_THICKNESS)
-    boxes.append(Box(np.array([-px, -PALM_HALF[1], palm_z[0]]),
-                     np.array([px, PALM_HALF[1], palm_z[1]])))
+        for (x0, x1), hy, (z0, z1) in side_boxes:
+            x = sorted((side * x0, side * x1))
+            boxes.append(Box(np.array([x[0], -hy, z0]), np.array([x[1], hy, z1])))
+    boxes.append(Box(np.array([-PALM_HALF[0] - m, -PALM_HALF[1] - m, PALM_Z[0] - m]),
+                     np.array([PALM_HALF[0] + m, PALM_HALF[1] + m, PALM_Z[1] + m])))
     return boxes
 
 
 def reach() -> float:
-    """Farthest any point of the gripper gets from the grasp centre at zero opening (metres)."""
-    corners = np.vstack([b.corners() for b in gripper_boxes(0.0)])
+    """Farthest any point of the gripper gets from the grasp centre at any opening (metres)."""
+    corners = np.vstack([b.corners() for w in (0.0, STROKE) for b in gripper_boxes(w)])
     return float(np.linalg.norm(corners, axis=1).max())
 
 
