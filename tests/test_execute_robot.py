@@ -102,7 +102,8 @@ def _gripper_hulls(model) -> dict[str, np.ndarray]:
             local = m.mesh_vert[m.mesh_vertadr[mid]:m.mesh_vertadr[mid] + m.mesh_vertnum[mid]]
         else:
             s = m.geom_size[g]
-            local = np.array([[i * s[0], j * s[1], k * s[2]] for i in (-1, 1) for j in (-1, 1) for k in (-1, 1)])
+            signs = np.array([[i, j, k] for i in (-1, 1) for j in (-1, 1) for k in (-1, 1)])
+            local = signs * s
         world = local @ d.geom_xmat[g].reshape(3, 3).T + d.geom_xpos[g]
         hull = trimesh.convex.convex_hull((world - tcp[:3, 3]) @ tcp[:3, :3])
         pts = np.vstack([hull.vertices, hull.sample(400, seed=0)])
@@ -129,3 +130,21 @@ def test_verifier_boxes_contain_the_gripper_collision_geoms(cell):
         # sideways (a linear bound in the opening) within 4 mm
         assert hi[:, 2].max() - pts[:, 2].max() < 0.002
         assert pts[:, 0].min() - lo[:, 0].min() < 0.004
+
+
+def test_gravity_second_welds_fastened_pairs(tmp_path):
+    """A block lifted 4 cm off the plate falls in the gravity second, unless it is welded to
+    the plate (a pair the planner counts as fastened) or to a block that is."""
+    from zap.execute.rehearse import gravity_drift
+
+    assembly = load_assembly(write_blocks(tmp_path))
+    cfg = CellConfig(convex=ConvexConfig(method="hull"))
+    pose = assembly_pose(assembly, "0", np.eye(3), 0.0, cfg)
+    lifted = pose.copy()
+    lifted[2, 3] += 0.04
+    placed = {"0": pose, "1": lifted, "2": lifted}
+    free = gravity_drift(assembly, cfg, pose, "0", 0.0, placed, {"0"}, seconds=0.3)
+    assert free["1"]["translation_m"] > 0.03 and free["2"]["translation_m"] > 0.03
+    welded = gravity_drift(assembly, cfg, pose, "0", 0.0, placed, {"0"}, [("1", "0"), ("2", "1")],
+                           seconds=0.3)
+    assert welded["1"]["translation_m"] < 0.001 and welded["2"]["translation_m"] < 0.001

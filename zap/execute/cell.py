@@ -30,6 +30,9 @@ from zap.execute.convex import ConvexConfig, convex_pieces
 from zap.execute.robot import ASSETS, GRIPPER, JOINTS
 
 ROBOT_CONTYPE, ROBOT_CONAFFINITY = 1, 0
+#: A weld's constraint time constant (s): twice the 2 ms step, the stiffest MuJoCo keeps stable
+#: (the default 0.02 s lets a welded part sag by millimetres in a second).
+WELD_TIMECONST = 0.004
 WORLD_CONTYPE, WORLD_CONAFFINITY = 2, 3
 
 
@@ -207,13 +210,16 @@ _PALETTE = [(230, 159, 0), (86, 180, 233), (0, 158, 115), (240, 228, 66), (0, 11
 def build_cell(assembly: Assembly, asm_pose: np.ndarray, base: str, config: CellConfig,
                fixture_height: float = 0.0, cameras: dict[str, np.ndarray] | None = None,
                robot: bool = True, parts: list[str] | None = None,
-               fixed: dict[str, np.ndarray] | None = None) -> CellModel:
+               fixed: dict[str, np.ndarray] | None = None,
+               welds: list[tuple[str, str]] = ()) -> CellModel:
     """Compose the cell for ``assembly`` (parts start at the origin; place them with set_part).
 
     ``asm_pose`` maps the assembly frame to the cell frame (see :func:`assembly_pose`);
     the fixture plate is sized to the base's footprint in that pose. ``cameras`` maps a
     view name to its camera-to-cell 4x4 (OpenCV axes: z forward, y down). ``parts`` limits
     the parts modelled (default all); those in ``fixed`` (id -> pose) are clamped there.
+    ``welds`` pairs of parts get a MuJoCo weld equality (its relative pose is set by the
+    caller, :func:`weld_at`).
     """
     fixed = fixed or {}
     part_ids = [pid for pid in assembly.ids if parts is None or pid in parts]
@@ -255,6 +261,9 @@ def build_cell(assembly: Assembly, asm_pose: np.ndarray, base: str, config: Cell
         spec.attach(grip, prefix="grip/", site=spec.site("arm/flange"))
     for pid in part_ids:
         _add_part(spec, assembly, pid, assembly.ids.index(pid), config.convex, fixed.get(pid))
+    for a, b in welds:
+        spec.add_equality(type=mujoco.mjtEq.mjEQ_WELD, objtype=mujoco.mjtObj.mjOBJ_BODY,
+                          name1=f"part/{a}", name2=f"part/{b}", solref=[WELD_TIMECONST, 1.0])
     for g in spec.geoms:
         if g.name == "arm/base_col":  # bolted to the table: its contact with it is the mount
             g.contype, g.conaffinity = 0, 0
@@ -279,6 +288,16 @@ def build_cell(assembly: Assembly, asm_pose: np.ndarray, base: str, config: Cell
     part_qpos = {pid: int(model.joint(f"part/{pid}/free").qposadr[0]) for pid in part_ids if pid not in fixed}
     return CellModel(model, data, arm_qpos, fingers, part_qpos, part_of_geom, robot_geoms,
                      gripper_geoms, fixed_geoms, {pid: assembly.part(pid).mesh for pid in part_ids})
+
+
+def weld_at(model: mujoco.MjModel, index: int, pose_a: np.ndarray, pose_b: np.ndarray) -> None:
+    """Set weld ``index`` (body a to body b) to hold b where it is relative to a now
+    (``eq_data``: anchor, b's position and quaternion in a's frame, torque scale)."""
+    rel = np.linalg.inv(pose_a) @ pose_b
+    q = Rotation.from_matrix(rel[:3, :3]).as_quat()
+    model.eq_data[index, 0:3] = 0.0
+    model.eq_data[index, 3:6] = rel[:3, 3]
+    model.eq_data[index, 6:10] = [q[3], *q[:3]]
 
 
 def load_cameras(obs_dir: Path, config: CellConfig) -> dict[str, np.ndarray]:

@@ -14,7 +14,10 @@ part on its mates while inserted, part on the table while lifted); the smallest
 distance between the robot and anything it does not hold is the clearance. After
 each release, one second of gravity with every placed part free except the base (and
 the parts the step's ``hold`` names, which a clamp or second arm holds) gives each
-part's drift: a second opinion on the planner's stability check.
+part's drift: a second opinion on the planner's stability check. Pairs the planner
+counts as fastened (a screwed part and its placed mates, pairs that start
+interpenetrating: execution's ``fastened_to``) are welded for it, since convex pieces
+model neither a thread nor a press fit; the second opinion is on everything else.
 """
 
 from __future__ import annotations
@@ -29,7 +32,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from zap.assembly import Assembly
-from zap.execute.cell import CellConfig, CellModel, build_cell
+from zap.execute.cell import CellConfig, CellModel, build_cell, weld_at
 from zap.execute.motions import TOUCH
 
 REHEARSAL_FORMAT = "zap.rehearsal/1"
@@ -147,12 +150,18 @@ class Replay:
 
 def gravity_drift(assembly: Assembly, config: CellConfig, asm_pose: np.ndarray, base: str,
                   fixture_height: float, placed: dict[str, np.ndarray], fixed: set[str],
+                  welds: list[tuple[str, str]] = (),
                   seconds: float = GRAVITY_SECONDS) -> dict[str, dict[str, float]]:
-    """Drift of each free placed part after ``seconds`` of gravity; ``fixed`` parts are clamped."""
+    """Drift of each free placed part after ``seconds`` of gravity; ``fixed`` parts are clamped,
+    ``welds`` pairs (fastened, as the planner counts them) are welded where they were placed."""
+    clamped = {pid: placed[pid] for pid in fixed if pid in placed}
+    welds = [(a, b) for a, b in welds if a in placed and b in placed and not {a, b} <= set(clamped)]
     cell = build_cell(assembly, asm_pose, base, config, fixture_height, robot=False, parts=list(placed),
-                      fixed={pid: placed[pid] for pid in fixed if pid in placed})
+                      fixed=clamped, welds=welds)
     for pid in cell.part_qpos:
         cell.set_part(pid, placed[pid])
+    for k, (a, b) in enumerate(welds):
+        weld_at(cell.model, k, placed[a], placed[b])
     for _ in range(int(seconds / cell.model.opt.timestep)):
         mujoco.mj_step(cell.model, cell.data)
     out = {}
@@ -186,6 +195,7 @@ def rehearse(assembly: Assembly, execution: dict, mates: set[frozenset[str]], fi
     cell.set_arm(np.asarray(execution["home"]))
     film_clock = [0.0]
     checks = []
+    welds: list[tuple[str, str]] = []
     for step in execution["steps"]:
         check = StepCheck(step["step"], step["part"], step["checks"]["reachable"], step["checks"]["failure"],
                           hold=step["hold"])
@@ -198,8 +208,9 @@ def rehearse(assembly: Assembly, execution: dict, mates: set[frozenset[str]], fi
                 check.pose_error_mm, check.pose_error_deg = mm, deg
         if check.reachable:
             placed[step["part"]] = cell.part_pose(step["part"])
+            welds += [(step["part"], other) for other in step.get("fastened_to", [])]
             check.drift = gravity_drift(assembly, cfg, asm_pose, base, height, placed,
-                                        {base, *step["hold"]})
+                                        {base, *step["hold"]}, welds)
     for seg in execution["final"]:
         replay.run_segment(seg, checks[-1] if checks else StepCheck(0, "", True, None), film_clock)
     return checks, replay.frames

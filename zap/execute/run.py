@@ -13,12 +13,13 @@ from pathlib import Path
 
 import numpy as np
 
-from zap.assembly import Assembly, contact_graph
+from zap.assembly import Assembly, ContactGraph, contact_graph
 from zap.execute import robot
 from zap.execute.cell import CellConfig, assembly_pose, build_cell, load_cameras
 from zap.execute.plan_input import PlanInput, read_staging
 from zap.execute.steps import HOME, MotionPlanner, Segment, StepMotions
 from zap.execute.urscript import urscript
+from zap.verify.physics import FASTEN_SHARE
 
 EXECUTION_FORMAT = "zap.execution/1"
 NOTE = ("Generated for a UR5e with a Robotiq 2F-85 and checked only in the MuJoCo cell; "
@@ -35,6 +36,7 @@ class Execution:
     home: np.ndarray = field(default_factory=lambda: HOME.copy())
     final: list[Segment] = field(default_factory=list)
     seconds: float = 0.0
+    fastened: dict[int, list[str]] = field(default_factory=dict)  # step -> placed parts it is fixed to
 
     @property
     def success(self) -> bool:
@@ -43,6 +45,24 @@ class Execution:
 
 def mates_of(assembly: Assembly) -> set[frozenset[str]]:
     return {frozenset((c.a, c.b)) for c in contact_graph(assembly).pairs}
+
+
+def fastenings(graph: ContactGraph, plan: PlanInput) -> dict[int, list[str]]:
+    """Per step, the placed parts its part is fastened to, as the planner counts them
+    (:meth:`zap.verify.physics.Physics.fastened`): a pair that starts interpenetrating
+    (press fit, modelled thread), and a screwed part with each placed mate (the plan does
+    not name the thread's partner; it is one of them). The rehearsal welds these pairs in
+    its gravity second, because convex pieces model neither a thread nor a press fit."""
+    deep = FASTEN_SHARE * graph.penetration_tolerance
+    placed = {plan.base}
+    out = {}
+    for step in plan.steps:
+        out[step.step] = sorted(
+            (c.b if c.a == step.part else c.a) for c in graph.pairs
+            if step.part in (c.a, c.b) and (c.b if c.a == step.part else c.a) in placed
+            and (step.screw is not None or c.depth > deep))
+        placed.add(step.part)
+    return out
 
 
 def execute(assembly: Assembly, plan: PlanInput, obs_dir: Path, config: CellConfig | None = None,
@@ -56,12 +76,14 @@ def execute(assembly: Assembly, plan: PlanInput, obs_dir: Path, config: CellConf
     staging = {pid: cfg.staging @ pose for pid, pose in read_staging(obs_dir).items()}
     asm_pose = assembly_pose(assembly, plan.base, plan.rotation, plan.fixture_height, cfg)
     missing = [s.part for s in plan.steps if s.part not in staging]
-    run = Execution(plan, cfg, asm_pose, staging)
+    graph = contact_graph(assembly)
+    run = Execution(plan, cfg, asm_pose, staging, fastened=fastenings(graph, plan))
     cell = build_cell(assembly, asm_pose, plan.base, cfg, plan.fixture_height, load_cameras(obs_dir, cfg))
     scene = {pid: pose for pid, pose in staging.items() if pid != plan.base}
     scene[plan.base] = asm_pose
     planner = MotionPlanner(cell, cfg, asm_pose, {pid: assembly.part(pid).mesh for pid in assembly.ids},
-                            mates_of(assembly), scene, transfer_timeout, replace_grasps)
+                            {frozenset((c.a, c.b)) for c in graph.pairs}, scene, transfer_timeout,
+                            replace_grasps)
     for step in plan.steps:
         if step.part in missing:
             failed = StepMotions(step.step, step.part, step.grasp, step.hold)
@@ -113,6 +135,7 @@ def execution_json(run: Execution, assembly_dir: Path | None) -> dict:
                       "plan_grasp": plan_grasp.to_json(),
                       "pick_grasp": s.pick_grasp.to_json() if s.pick_grasp else None,
                       "regrasps": s.regrasps, "hold": list(s.hold),
+                      "fastened_to": run.fastened.get(s.step, []),
                       "checks": {"reachable": s.reachable, "failure": s.failure},
                       "planning_seconds": round(s.planning_seconds, 3),
                       "transfer_planning_seconds": round(s.transfer_seconds, 3),
