@@ -86,7 +86,7 @@ def run_case(assembly_dir: Path, plan_path: Path, obs: Path, out: Path, video: b
         drift = max((d["translation_m"] for d in s["drift"].values()), default=0.0)
         print(f"  rehearsal step {s['step']}: clearance {s['min_clearance_m'] * 1e3:.1f} mm, "
               f"contacts {s['unexpected_contacts'] or 'none'}, pose error {s['final_pose_error_mm']} mm, "
-              f"max drift {drift * 1e3:.2f} mm, clean {s['clean']}")
+              f"max drift {drift * 1e3:.2f} mm (welded: {s.get('welded') or 'none'}), clean {s['clean']}")
     for kind, path in report["video"].items():
         print(f"  video ({kind}): {path}")
     return cause(report, failure), rows

@@ -143,8 +143,24 @@ def test_gravity_second_welds_fastened_pairs(tmp_path):
     lifted = pose.copy()
     lifted[2, 3] += 0.04
     placed = {"0": pose, "1": lifted, "2": lifted}
-    free = gravity_drift(assembly, cfg, pose, "0", 0.0, placed, {"0"}, seconds=0.3)
-    assert free["1"]["translation_m"] > 0.03 and free["2"]["translation_m"] > 0.03
-    welded = gravity_drift(assembly, cfg, pose, "0", 0.0, placed, {"0"}, [("1", "0"), ("2", "1")],
-                           seconds=0.3)
+    free, none = gravity_drift(assembly, cfg, pose, "0", 0.0, placed, {"0"}, seconds=0.3)
+    assert free["1"]["translation_m"] > 0.03 and free["2"]["translation_m"] > 0.03 and not none
+    welded, why = gravity_drift(assembly, cfg, pose, "0", 0.0, placed, {"0"}, [("1", "0"), ("2", "1")],
+                                seconds=0.3)
     assert welded["1"]["translation_m"] < 0.001 and welded["2"]["translation_m"] < 0.001
+    assert why == {"0 / 1": "fastened in the plan", "1 / 2": "fastened in the plan"}
+
+
+def test_gravity_second_welds_pairs_whose_convex_pieces_start_overlapping(tmp_path):
+    """Two blocks sunk 3 mm into each other (what a decomposition that closes a snug hole
+    gives) would be pushed apart by contact: they are welded, and the report says why."""
+    from zap.execute.rehearse import gravity_drift
+
+    assembly = load_assembly(write_blocks(tmp_path))
+    cfg = CellConfig(convex=ConvexConfig(method="hull"))
+    pose = assembly_pose(assembly, "0", np.eye(3), 0.0, cfg)
+    sunk = pose.copy()
+    sunk[2, 3] -= 0.003
+    drift, why = gravity_drift(assembly, cfg, pose, "0", 0.0, {"0": pose, "1": sunk}, {"0"}, seconds=0.2)
+    assert list(why) == ["0 / 1"] and "overlap 3.0 mm" in why["0 / 1"]
+    assert drift["1"]["translation_m"] < 0.001

@@ -88,7 +88,7 @@ def print_rehearsal(out: Path, assembly_dir: Path, film: bool) -> bool:
     report = rehearse_dir(out, assembly, mates_of(assembly), film=film)
     table = Table(title=f"{report['assembly']}: MuJoCo rehearsal")
     for col in ("step", "part", "reachable", "min clearance mm", "unexpected contacts",
-                "pose error mm", "drift mm"):
+                "pose error mm", "drift mm", "welded for the drift"):
         table.add_column(col)
     for s in report["steps"]:
         drift = max((d["translation_m"] for d in s["drift"].values()), default=0.0)
@@ -96,7 +96,8 @@ def print_rehearsal(out: Path, assembly_dir: Path, film: bool) -> bool:
         table.add_row(str(s["step"]), s["part"], "yes" if s["reachable"] else f"no: {s['failure']}",
                       f"{s['min_clearance_m'] * 1e3:.1f}", contacts or "none",
                       "-" if s["final_pose_error_mm"] is None else f"{s['final_pose_error_mm']:.2f}",
-                      f"{drift * 1e3:.1f}")
+                      f"{drift * 1e3:.1f}",
+                      "; ".join(f"{k}: {v}" for k, v in s.get("welded", {}).items()) or "-")
     console.print(table)
     console.print(f"rehearsal: {out / 'rehearsal.json'} ({'clean' if report['clean'] else 'NOT clean'})")
     for kind, path in report["video"].items():

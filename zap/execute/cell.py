@@ -33,6 +33,9 @@ ROBOT_CONTYPE, ROBOT_CONAFFINITY = 1, 0
 #: A weld's constraint time constant (s): twice the 2 ms step, the stiffest MuJoCo keeps stable
 #: (the default 0.02 s lets a welded part sag by millimetres in a second).
 WELD_TIMECONST = 0.004
+#: Weight of a weld's angular residual (rad) against its linear one (m): at 1, a small part
+#: (centimetres) turns by degrees under its weight; at 10, by hundredths of a degree.
+WELD_TORQUESCALE = 10.0
 WORLD_CONTYPE, WORLD_CONAFFINITY = 2, 3
 
 
@@ -167,14 +170,14 @@ class CellModel:
 
 
 def _add_part(spec: mujoco.MjSpec, assembly: Assembly, pid: str, index: int,
-              convex: ConvexConfig, fixed_pose: np.ndarray | None = None) -> None:
+              convex: ConvexConfig, pose: np.ndarray | None = None, clamped: bool = False) -> None:
+    """A part body at ``pose`` (identity when None): free (its starting pose), or clamped there."""
     mesh = assembly.part(pid).mesh
-    if fixed_pose is None:
-        body = spec.worldbody.add_body(name=f"part/{pid}")
+    t = np.eye(4) if pose is None else pose
+    q = Rotation.from_matrix(t[:3, :3]).as_quat()
+    body = spec.worldbody.add_body(name=f"part/{pid}", pos=t[:3, 3], quat=[q[3], *q[:3]])
+    if not clamped:
         body.add_freejoint(name=f"part/{pid}/free")
-    else:  # clamped: part of the world, at its pose
-        q = Rotation.from_matrix(fixed_pose[:3, :3]).as_quat()
-        body = spec.worldbody.add_body(name=f"part/{pid}", pos=fixed_pose[:3, 3], quat=[q[3], *q[:3]])
     visual = spec.add_mesh(name=f"part/{pid}/visual")
     visual.uservert = np.asarray(mesh.vertices, dtype=np.float32).ravel().tolist()
     visual.userface = np.asarray(mesh.faces, dtype=np.int32).ravel().tolist()
@@ -211,6 +214,7 @@ def build_cell(assembly: Assembly, asm_pose: np.ndarray, base: str, config: Cell
                fixture_height: float = 0.0, cameras: dict[str, np.ndarray] | None = None,
                robot: bool = True, parts: list[str] | None = None,
                fixed: dict[str, np.ndarray] | None = None,
+               start: dict[str, np.ndarray] | None = None,
                welds: list[tuple[str, str]] = ()) -> CellModel:
     """Compose the cell for ``assembly`` (parts start at the origin; place them with set_part).
 
@@ -218,8 +222,9 @@ def build_cell(assembly: Assembly, asm_pose: np.ndarray, base: str, config: Cell
     the fixture plate is sized to the base's footprint in that pose. ``cameras`` maps a
     view name to its camera-to-cell 4x4 (OpenCV axes: z forward, y down). ``parts`` limits
     the parts modelled (default all); those in ``fixed`` (id -> pose) are clamped there.
-    ``welds`` pairs of parts get a MuJoCo weld equality (its relative pose is set by the
-    caller, :func:`weld_at`).
+    ``start`` gives free parts their initial pose (the model's ``qpos0``); ``welds`` pairs
+    of parts get a MuJoCo weld equality holding their relative pose at ``qpos0`` (so give
+    both a ``start`` or ``fixed`` pose) and no contact between them.
     """
     fixed = fixed or {}
     part_ids = [pid for pid in assembly.ids if parts is None or pid in parts]
@@ -260,10 +265,15 @@ def build_cell(assembly: Assembly, asm_pose: np.ndarray, base: str, config: Cell
         spec.attach(arm, prefix="arm/", frame=frame)
         spec.attach(grip, prefix="grip/", site=spec.site("arm/flange"))
     for pid in part_ids:
-        _add_part(spec, assembly, pid, assembly.ids.index(pid), config.convex, fixed.get(pid))
+        _add_part(spec, assembly, pid, assembly.ids.index(pid), config.convex,
+                  fixed.get(pid, (start or {}).get(pid)), pid in fixed)
     for a, b in welds:
-        spec.add_equality(type=mujoco.mjtEq.mjEQ_WELD, objtype=mujoco.mjtObj.mjOBJ_BODY,
-                          name1=f"part/{a}", name2=f"part/{b}", solref=[WELD_TIMECONST, 1.0])
+        weld = spec.add_equality(type=mujoco.mjtEq.mjEQ_WELD, objtype=mujoco.mjtObj.mjOBJ_BODY,
+                                 name1=f"part/{a}", name2=f"part/{b}", solref=[WELD_TIMECONST, 1.0])
+        # anchor 0, relative pose all zeros (= taken from qpos0), torque scale: spec's default
+        # data is a joint equality's polynomial, which would shift the anchor
+        weld.data = np.array([0.0] * 10 + [WELD_TORQUESCALE, 0.0])
+        spec.add_exclude(bodyname1=f"part/{a}", bodyname2=f"part/{b}")  # one rigid body now
     for g in spec.geoms:
         if g.name == "arm/base_col":  # bolted to the table: its contact with it is the mount
             g.contype, g.conaffinity = 0, 0
@@ -288,16 +298,6 @@ def build_cell(assembly: Assembly, asm_pose: np.ndarray, base: str, config: Cell
     part_qpos = {pid: int(model.joint(f"part/{pid}/free").qposadr[0]) for pid in part_ids if pid not in fixed}
     return CellModel(model, data, arm_qpos, fingers, part_qpos, part_of_geom, robot_geoms,
                      gripper_geoms, fixed_geoms, {pid: assembly.part(pid).mesh for pid in part_ids})
-
-
-def weld_at(model: mujoco.MjModel, index: int, pose_a: np.ndarray, pose_b: np.ndarray) -> None:
-    """Set weld ``index`` (body a to body b) to hold b where it is relative to a now
-    (``eq_data``: anchor, b's position and quaternion in a's frame, torque scale)."""
-    rel = np.linalg.inv(pose_a) @ pose_b
-    q = Rotation.from_matrix(rel[:3, :3]).as_quat()
-    model.eq_data[index, 0:3] = 0.0
-    model.eq_data[index, 3:6] = rel[:3, 3]
-    model.eq_data[index, 6:10] = [q[3], *q[:3]]
 
 
 def load_cameras(obs_dir: Path, config: CellConfig) -> dict[str, np.ndarray]:

@@ -80,6 +80,9 @@ class Grasp:
 
 #: Gap (m) the fingertips of a grasp from above keep to the surface the part lies on.
 TABLE_GAP = 0.0005
+#: Tilt (rad) of the slanted grasps from above, and their contacts' depth below the top (m):
+#: the grasps that can stand a flat part (a wheel) up on its rim at a regrasp.
+TILT, TILT_DEPTH = np.radians(45.0), 0.0015
 
 
 def grasps_from_above(mesh: trimesh.Trimesh, pose: np.ndarray) -> list[Grasp]:
@@ -90,7 +93,10 @@ def grasps_from_above(mesh: trimesh.Trimesh, pose: np.ndarray) -> list[Grasp]:
     pads close across each horizontal axis of its footprint that the stroke spans, on
     the contacts at mid-height (at most 15 mm below the top), the gripper standing back
     so the fingertips stop :data:`TABLE_GAP` above the part's lowest point, as long as
-    the contacts stay on the pads (:func:`zap.verify.gripper.fingertip_reach`).
+    the contacts stay on the pads (:func:`zap.verify.gripper.fingertip_reach`). Then the
+    same closings slanted by :data:`TILT` about the closing line, held by the fingertips
+    near the top: set down on its side, such a grasp is slanted, not level with the
+    part's centre (a level grasp of a 40 mm wheel on its rim puts the palm into the table).
     """
     rot, shift = np.asarray(pose)[:3, :3], np.asarray(pose)[:3, 3]
     verts = np.asarray(mesh.vertices) @ rot.T + shift
@@ -104,7 +110,7 @@ def grasps_from_above(mesh: trimesh.Trimesh, pose: np.ndarray) -> list[Grasp]:
             closings.append(d)
     low, top = float(verts[:, 2].min()), float(verts[:, 2].max())
     contact = max((low + top) / 2, top - 0.015)
-    out = []
+    out, tilted = [], []
     for d in sorted(closings, key=lambda d: float(np.ptp(flat @ d))):
         along = flat @ d
         width = float(np.ptp(along))
@@ -115,11 +121,20 @@ def grasps_from_above(mesh: trimesh.Trimesh, pose: np.ndarray) -> list[Grasp]:
         if back > fingertip_reach(width):
             continue  # the contacts would be off the pads' ends
         mid = verts[:, :2].mean(axis=0) + d * (along.min() + along.max()) / 2
-        centre = np.array([*mid, contact + back])
         closing = np.array([*d, 0.0])
-        out.append(Grasp(tuple(rot.T @ (centre - shift)), tuple(rot.T @ closing),
-                         tuple(rot.T @ np.array([0.0, 0.0, -1.0])), width))
-    return out
+        down = np.array([0.0, 0.0, -1.0])
+        centre = np.array([*mid, contact + back])
+        out.append(Grasp(tuple(rot.T @ (centre - shift)), tuple(rot.T @ closing), tuple(rot.T @ down),
+                         width))
+        # tilted about the closing line, the fingertips on the contacts just below the top
+        high = np.array([*mid, max((low + top) / 2, top - TILT_DEPTH)])
+        side = np.cross(down, closing)
+        for tilt in (TILT, -TILT):
+            approach = np.cos(tilt) * down + np.sin(tilt) * side
+            centre = high - fingertip_reach(width) * approach
+            tilted.append(Grasp(tuple(rot.T @ (centre - shift)), tuple(rot.T @ closing),
+                                tuple(rot.T @ approach), width))
+    return out + tilted
 
 
 #: Surface samples tried for antipodal grasps, and the most antipodal pairs kept.

@@ -17,7 +17,9 @@ the parts the step's ``hold`` names, which a clamp or second arm holds) gives ea
 part's drift: a second opinion on the planner's stability check. Pairs the planner
 counts as fastened (a screwed part and its placed mates, pairs that start
 interpenetrating: execution's ``fastened_to``) are welded for it, since convex pieces
-model neither a thread nor a press fit; the second opinion is on everything else.
+model neither a thread nor a press fit, and so are pairs whose convex pieces start
+overlapping (a hole the decomposition closed); the report names every welded pair,
+and the second opinion is on everything else.
 """
 
 from __future__ import annotations
@@ -32,7 +34,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from zap.assembly import Assembly
-from zap.execute.cell import CellConfig, CellModel, build_cell, weld_at
+from zap.execute.cell import CellConfig, CellModel, build_cell
 from zap.execute.motions import TOUCH
 
 REHEARSAL_FORMAT = "zap.rehearsal/1"
@@ -59,6 +61,7 @@ class StepCheck:
     pose_error_deg: float | None = None
     drift: dict[str, dict[str, float]] = field(default_factory=dict)
     hold: list[str] = field(default_factory=list)
+    welded: dict[str, str] = field(default_factory=dict)  # pair -> why it was welded for the drift
 
     @property
     def clean(self) -> bool:
@@ -74,7 +77,7 @@ class StepCheck:
                 "final_pose_error_mm": None if self.pose_error_mm is None else round(self.pose_error_mm, 3),
                 "final_pose_error_deg": None if self.pose_error_deg is None
                 else round(self.pose_error_deg, 3),
-                "drift": self.drift, "hold": self.hold, "clean": self.clean}
+                "drift": self.drift, "welded": self.welded, "hold": self.hold, "clean": self.clean}
 
 
 def _pose_error(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
@@ -150,25 +153,43 @@ class Replay:
 
 def gravity_drift(assembly: Assembly, config: CellConfig, asm_pose: np.ndarray, base: str,
                   fixture_height: float, placed: dict[str, np.ndarray], fixed: set[str],
-                  welds: list[tuple[str, str]] = (),
-                  seconds: float = GRAVITY_SECONDS) -> dict[str, dict[str, float]]:
-    """Drift of each free placed part after ``seconds`` of gravity; ``fixed`` parts are clamped,
-    ``welds`` pairs (fastened, as the planner counts them) are welded where they were placed."""
+                  fastened: list[tuple[str, str]] = (), seconds: float = GRAVITY_SECONDS,
+                  ) -> tuple[dict[str, dict[str, float]], dict[str, str]]:
+    """Drift of each free placed part after ``seconds`` of gravity, and the pairs welded for it.
+
+    ``fixed`` parts are clamped. Welded where they were placed: the ``fastened`` pairs (as
+    the planner counts them), and pairs whose convex pieces start overlapping deeper than
+    :data:`TOUCH` (a snug peg whose hole the decomposition closed): contact would push
+    those apart, which says nothing about the assembly, so their fit is not simulated
+    and the report names them.
+    """
     clamped = {pid: placed[pid] for pid in fixed if pid in placed}
-    welds = [(a, b) for a, b in welds if a in placed and b in placed and not {a, b} <= set(clamped)]
-    cell = build_cell(assembly, asm_pose, base, config, fixture_height, robot=False, parts=list(placed),
-                      fixed=clamped, welds=welds)
-    for pid in cell.part_qpos:
-        cell.set_part(pid, placed[pid])
-    for k, (a, b) in enumerate(welds):
-        weld_at(cell.model, k, placed[a], placed[b])
+    reasons = {frozenset(p): "fastened in the plan" for p in fastened if set(p) <= set(placed)}
+
+    def cell_with(welds: list[tuple[str, str]]) -> CellModel:
+        return build_cell(assembly, asm_pose, base, config, fixture_height, robot=False,
+                          parts=list(placed), fixed=clamped, start=placed, welds=welds)
+
+    cell = cell_with([])
+    mujoco.mj_kinematics(cell.model, cell.data)
+    mujoco.mj_collision(cell.model, cell.data)
+    overlap: dict[frozenset[str], float] = {}
+    for c in cell.data.contact[: cell.data.ncon]:
+        a, b = (cell.part_of_geom.get(int(g)) for g in (c.geom1, c.geom2))
+        if a and b and a != b and c.dist < -TOUCH:
+            overlap[frozenset((a, b))] = max(overlap.get(frozenset((a, b)), 0.0), float(-c.dist))
+    for pair_, depth in overlap.items():
+        reasons.setdefault(pair_, f"convex pieces overlap {depth * 1e3:.1f} mm (fit not modelled)")
+    welds = [tuple(sorted(p)) for p in reasons if not p <= set(clamped)]
+    if welds:
+        cell = cell_with(welds)
     for _ in range(int(seconds / cell.model.opt.timestep)):
         mujoco.mj_step(cell.model, cell.data)
     out = {}
     for pid in cell.part_qpos:
         mm, deg = _pose_error(placed[pid], cell.part_pose(pid))
         out[pid] = {"translation_m": round(mm / 1e3, 5), "rotation_deg": round(deg, 3)}
-    return out
+    return out, {" / ".join(sorted(p)): why for p, why in reasons.items()}
 
 
 def cell_config(execution: dict) -> CellConfig:
@@ -209,8 +230,8 @@ def rehearse(assembly: Assembly, execution: dict, mates: set[frozenset[str]], fi
         if check.reachable:
             placed[step["part"]] = cell.part_pose(step["part"])
             welds += [(step["part"], other) for other in step.get("fastened_to", [])]
-            check.drift = gravity_drift(assembly, cfg, asm_pose, base, height, placed,
-                                        {base, *step["hold"]}, welds)
+            check.drift, check.welded = gravity_drift(assembly, cfg, asm_pose, base, height, placed,
+                                                      {base, *step["hold"]}, welds)
     for seg in execution["final"]:
         replay.run_segment(seg, checks[-1] if checks else StepCheck(0, "", True, None), film_clock)
     return checks, replay.frames

@@ -60,7 +60,7 @@ def fastenings(graph: ContactGraph, plan: PlanInput) -> dict[int, list[str]]:
         out[step.step] = sorted(
             (c.b if c.a == step.part else c.a) for c in graph.pairs
             if step.part in (c.a, c.b) and (c.b if c.a == step.part else c.a) in placed
-            and (step.screw is not None or c.depth > deep))
+            and (step.screw is not None or c.penetration > deep))
         placed.add(step.part)
     return out
 
