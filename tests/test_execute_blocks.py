@@ -111,7 +111,7 @@ def test_a_part_inserted_through_another_is_caught(cell_dir):
     assert _execute(cell_dir, "through.json", "through") == 1
     ex = json.loads((cell_dir / "through" / "execution.json").read_text())
     failure = ex["steps"][1]["checks"]["failure"]
-    assert "insertion: collision" in failure and "part:1" in failure
+    assert "insertion: none of the" in failure and "collision gripper / part:1" in failure
 
 
 @pytest.mark.slow
@@ -145,7 +145,8 @@ def test_a_grasp_that_cannot_insert_is_refused_or_replaced_on_request(cell_dir):
     (cell_dir / "from_below.json").write_text(json.dumps(plan))
     assert _execute(cell_dir, "from_below.json", "from_below") == 1
     ex = json.loads((cell_dir / "from_below" / "execution.json").read_text())
-    assert "insertion: collision" in ex["steps"][0]["checks"]["failure"]
+    failure = ex["steps"][0]["checks"]["failure"]
+    assert "insertion: none of the 8 IK branches" in failure and "into the table on every branch" in failure
     assert _execute(cell_dir, "from_below.json", "replaced", extra=["--replace-grasps"]) == 0
     step = json.loads((cell_dir / "replaced" / "execution.json").read_text())["steps"][0]
     assert step["plan_grasp"]["approach"] == [0.0, 0.0, 1.0] and step["grasp"]["approach"][2] < -0.9

@@ -164,3 +164,26 @@ def test_gravity_second_welds_pairs_whose_convex_pieces_start_overlapping(tmp_pa
     drift, why = gravity_drift(assembly, cfg, pose, "0", 0.0, {"0": pose, "1": sunk}, {"0"}, seconds=0.2)
     assert list(why) == ["0 / 1"] and "overlap 3.0 mm" in why["0 / 1"]
     assert drift["1"]["translation_m"] < 0.001
+
+
+def test_ik_branches_that_keep_the_arm_clear_come_first(cell):
+    """Of the up to 8 branches at a pick above the table, the first keeps elbow and wrists
+    above the table with the elbow up, although another branch is nearer the reference."""
+    from zap.execute.steps import ARM_CLEARANCE, MotionPlanner
+
+    model, cfg = cell
+    planner = MotionPlanner(model, cfg, np.eye(4), {}, set(), {})
+    tcp = np.eye(4)
+    tcp[:3, :3] = np.diag([1.0, -1.0, -1.0])  # fingers down
+    tcp[:3, 3] = [0.45, -0.2, 0.05]
+    all_branches = robot.ik_solutions(tcp, cfg.mount)
+    awkward = [q for q in all_branches if planner._posture(q) != (False, False)]
+    assert len(all_branches) >= 4 and awkward
+    ordered = planner._ik_candidates(tcp, awkward[0])  # the reference is an awkward branch
+    assert planner._posture(ordered[0]) == (False, False)
+    assert not np.allclose(ordered[0], awkward[0])
+    import mujoco
+
+    model.set_arm(ordered[0])
+    mujoco.mj_kinematics(model.model, model.data)
+    assert model.data.xpos[model.model.body("arm/forearm_link").id][2] > ARM_CLEARANCE

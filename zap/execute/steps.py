@@ -18,8 +18,10 @@ these are planned by OMPL with the part attached.
 from __future__ import annotations
 
 import time
+from collections import Counter
 from dataclasses import dataclass, field
 
+import mujoco
 import numpy as np
 import trimesh
 
@@ -47,6 +49,8 @@ LIFT = 0.08
 PINCH_DEPTH = 0.004
 #: Stable resting poses tried for a regrasp.
 STABLE_POSES = 12
+#: Height (m) above the table the elbow and the wrists keep on a preferred IK branch.
+ARM_CLEARANCE = 0.05
 #: |wrist 3| (rad) beyond which a broken screw path is taken as wrist 3 at its limit.
 WRIST_LIMIT_NEAR = 2 * np.pi - 0.6
 
@@ -114,6 +118,8 @@ class MotionPlanner:
         self.replace_grasps = replace_grasps  # try other grasps when the plan's cannot insert
         self.transfer_seconds = 0.0  # OMPL time so far, all steps
         self.place_failure = "no IK solution at the set-down pose"
+        self._arm_bodies = [cell.model.body(f"arm/{b}").id
+                            for b in ("forearm_link", "wrist_1_link", "wrist_2_link")]
 
     # ----- scene -------------------------------------------------------------------------
 
@@ -157,9 +163,20 @@ class MotionPlanner:
                        allowed or set())
 
     def _ik_candidates(self, tcp: np.ndarray, q_ref: np.ndarray) -> list[np.ndarray]:
+        """IK branches at ``tcp``: those that keep the arm clear first (no elbow, wrist 1 or
+        wrist 2 lower than :data:`ARM_CLEARANCE` above the table, elbow above wrist 1), then
+        the nearest to ``q_ref``. Why: a branch with the elbow or the wrist down may reach
+        the pose but sweeps the forearm through the table or the fixture on the way."""
         sols = robot.ik_solutions(tcp, self.mount, q_ref)
-        sols.sort(key=lambda q: float(np.abs(q - q_ref).max()))
+        sols.sort(key=lambda q: (*self._posture(q), float(np.abs(q - q_ref).max())))
         return sols
+
+    def _posture(self, q: np.ndarray) -> tuple[bool, bool]:
+        """(a joint lower than ARM_CLEARANCE, the elbow below wrist 1) for joints ``q``."""
+        self.cell.set_arm(q)
+        mujoco.mj_kinematics(self.cell.model, self.cell.data)
+        elbow, wrist1, wrist2 = (float(self.cell.data.xpos[b][2]) for b in self._arm_bodies)
+        return min(elbow, wrist1, wrist2) < ARM_CLEARANCE, elbow < wrist1
 
     @staticmethod
     def _offset(tcp: np.ndarray, along: np.ndarray, distance: float, n: int = 8) -> list[np.ndarray]:
@@ -302,8 +319,11 @@ class MotionPlanner:
 
     def _insertion(self, tcp_path: list[np.ndarray], part_poses: list[np.ndarray], grasp: Grasp,
                    carry: Carry, allowed: set, label: str) -> tuple[list[Segment] | None, str]:
-        why = f"{label}: no IK solution at the pre-insertion pose (out of the arm's reach?)"
-        for q0 in self._ik_candidates(tcp_path[0], self.q):
+        branches = self._ik_candidates(tcp_path[0], self.q)
+        if not branches:
+            return None, f"{label}: no IK solution at the pre-insertion pose (out of the arm's reach?)"
+        failures: list[str] = []
+        for q0 in branches:
             segs: list[Segment] = []
             start, q = 0, q0
             try:
@@ -325,10 +345,18 @@ class MotionPlanner:
                                                     grasp, carry, label))
                     start, q = end - 1, segs[-1].q[-1]
             except StepFailure as exc:
-                why = str(exc)
+                failures.append(str(exc).removeprefix(f"{label} insertion: "))
             finally:
                 self.cell.set_part(carry.part, part_poses[-1])
-        return None, why
+        if len(failures) == 1:
+            return None, f"{label} insertion: {failures[0]}"
+        counted = "; ".join(f"{n} x {why}" if n > 1 else why
+                            for why, n in Counter(failures).most_common(3))
+        into_table = all("robot / table" in f for f in failures)
+        hint = "" if not into_table else (
+            " -- the arm goes into the table on every branch: this grasp and path need "
+            "another grasp (--replace-grasps) or the fixture elsewhere (--fixture-xy)")
+        return None, f"{label} insertion: none of the {len(failures)} IK branches works ({counted}){hint}"
 
     def _wrist_regrasp(self, tcp: np.ndarray, q: np.ndarray, part_pose: np.ndarray, grasp: Grasp,
                        carry: Carry, label: str) -> list[Segment]:
