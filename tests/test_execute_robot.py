@@ -84,3 +84,106 @@ def test_timing_respects_joint_limits():
     assert speeds.max() <= robot.ARM.joint_speed * 1.01
     tool_speed = np.linalg.norm(np.diff(tool, axis=0), axis=1) / np.diff(ts)
     assert tool_speed.max() <= robot.ARM.tool_speed * 1.01
+
+
+def _gripper_hulls(model) -> dict[str, np.ndarray]:
+    """Points on and inside each gripper collision geom's convex hull (what MuJoCo collides),
+    in the TCP frame, at the model's current opening."""
+    import mujoco
+    import trimesh
+
+    m, d = model.model, model.data
+    mujoco.mj_kinematics(m, d)
+    tcp = model.site_pose("grip/tcp")
+    out = {}
+    for g in sorted(model.gripper_geoms):
+        if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH:
+            mid = m.geom_dataid[g]
+            local = m.mesh_vert[m.mesh_vertadr[mid]:m.mesh_vertadr[mid] + m.mesh_vertnum[mid]]
+        else:
+            s = m.geom_size[g]
+            signs = np.array([[i, j, k] for i in (-1, 1) for j in (-1, 1) for k in (-1, 1)])
+            local = signs * s
+        world = local @ d.geom_xmat[g].reshape(3, 3).T + d.geom_xpos[g]
+        hull = trimesh.convex.convex_hull((world - tcp[:3, 3]) @ tcp[:3, :3])
+        pts = np.vstack([hull.vertices, hull.sample(400, seed=0)])
+        out[m.geom(g).name] = pts
+    return out
+
+
+def test_verifier_boxes_contain_the_gripper_collision_geoms(cell):
+    """The verifier's gripper (zap.verify.gripper) bounds the 2F-85 the rehearsal collides, at
+    several openings, and no more than a few mm beyond its reach: grasps the planner accepts
+    are ones these fingers can make."""
+    from zap.verify.gripper import gripper_boxes
+
+    model, _ = cell
+    for width in (0.004, 0.0237, 0.04, 0.061, 0.077, 0.085):
+        model.set_gripper(width)
+        boxes = gripper_boxes(width)
+        lo, hi = np.array([b.lo for b in boxes]), np.array([b.hi for b in boxes])
+        pts = np.vstack(list(_gripper_hulls(model).values()))
+        tol = 3e-4  # the opening is interpolated from the measured linkage table
+        inside = np.all((pts[:, None, :] >= lo - tol) & (pts[:, None, :] <= hi + tol), axis=2).any(axis=1)
+        assert inside.all(), f"width {width}: {pts[~inside][:3]} outside the verifier's boxes"
+        # and tight: the fingertips' reach along the approach within 2 mm, the linkage's
+        # sideways (a linear bound in the opening) within 4 mm
+        assert hi[:, 2].max() - pts[:, 2].max() < 0.002
+        assert pts[:, 0].min() - lo[:, 0].min() < 0.004
+
+
+def test_gravity_second_welds_fastened_pairs(tmp_path):
+    """A block lifted 4 cm off the plate falls in the gravity second, unless it is welded to
+    the plate (a pair the planner counts as fastened) or to a block that is."""
+    from zap.execute.rehearse import gravity_drift
+
+    assembly = load_assembly(write_blocks(tmp_path))
+    cfg = CellConfig(convex=ConvexConfig(method="hull"))
+    pose = assembly_pose(assembly, "0", np.eye(3), 0.0, cfg)
+    lifted = pose.copy()
+    lifted[2, 3] += 0.04
+    placed = {"0": pose, "1": lifted, "2": lifted}
+    free, none = gravity_drift(assembly, cfg, pose, "0", 0.0, placed, {"0"}, seconds=0.3)
+    assert free["1"]["translation_m"] > 0.03 and free["2"]["translation_m"] > 0.03 and not none
+    welded, why = gravity_drift(assembly, cfg, pose, "0", 0.0, placed, {"0"}, [("1", "0"), ("2", "1")],
+                                seconds=0.3)
+    assert welded["1"]["translation_m"] < 0.001 and welded["2"]["translation_m"] < 0.001
+    assert why == {"0 / 1": "fastened in the plan", "1 / 2": "fastened in the plan"}
+
+
+def test_gravity_second_welds_pairs_whose_convex_pieces_start_overlapping(tmp_path):
+    """Two blocks sunk 3 mm into each other (what a decomposition that closes a snug hole
+    gives) would be pushed apart by contact: they are welded, and the report says why."""
+    from zap.execute.rehearse import gravity_drift
+
+    assembly = load_assembly(write_blocks(tmp_path))
+    cfg = CellConfig(convex=ConvexConfig(method="hull"))
+    pose = assembly_pose(assembly, "0", np.eye(3), 0.0, cfg)
+    sunk = pose.copy()
+    sunk[2, 3] -= 0.003
+    drift, why = gravity_drift(assembly, cfg, pose, "0", 0.0, {"0": pose, "1": sunk}, {"0"}, seconds=0.2)
+    assert list(why) == ["0 / 1"] and "overlap 3.0 mm" in why["0 / 1"]
+    assert drift["1"]["translation_m"] < 0.001
+
+
+def test_ik_branches_that_keep_the_arm_clear_come_first(cell):
+    """Of the up to 8 branches at a pick above the table, the first keeps elbow and wrists
+    above the table with the elbow up, although another branch is nearer the reference."""
+    from zap.execute.steps import ARM_CLEARANCE, MotionPlanner
+
+    model, cfg = cell
+    planner = MotionPlanner(model, cfg, np.eye(4), {}, set(), {})
+    tcp = np.eye(4)
+    tcp[:3, :3] = np.diag([1.0, -1.0, -1.0])  # fingers down
+    tcp[:3, 3] = [0.45, -0.2, 0.05]
+    all_branches = robot.ik_solutions(tcp, cfg.mount)
+    awkward = [q for q in all_branches if planner._posture(q) != (False, False)]
+    assert len(all_branches) >= 4 and awkward
+    ordered = planner._ik_candidates(tcp, awkward[0])  # the reference is an awkward branch
+    assert planner._posture(ordered[0]) == (False, False)
+    assert not np.allclose(ordered[0], awkward[0])
+    import mujoco
+
+    model.set_arm(ordered[0])
+    mujoco.mj_kinematics(model.model, model.data)
+    assert model.data.xpos[model.model.body("arm/forearm_link").id][2] > ARM_CLEARANCE

@@ -15,7 +15,7 @@ from zap.assembly import Assembly, Part
 from zap.bench.suite.fasteners import bolt_down
 from zap.verify import Verifier, VerifierConfig
 from zap.verify.cell import Orientation, orientations
-from zap.verify.gripper import PAD_TIP
+from zap.verify.gripper import fingertip_front
 from zap.verify.verdict import Reason
 
 
@@ -202,5 +202,5 @@ def test_a_thin_gear_lying_on_a_plate_is_held_by_its_tooth_tips_from_above(tmp_p
     # into the plate), at a depth that keeps the fingertips on the gear, off the plate.
     assert 0.030 < g.width < 0.037
     assert g.approach[2] < -0.7
-    tips = g.center + PAD_TIP * g.approach
+    tips = g.center + fingertip_front(g.width) * g.approach
     assert tips[2] >= -1e-4

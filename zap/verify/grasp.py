@@ -84,6 +84,9 @@ def antipodal_grasps(geom: PartGeometry, friction: float, clearance: float,
                      seed: int = 0) -> list[Grasp]:
     """Up to :data:`MAX_GRASPS` grasps spread over the part, those nearest the centre of mass first.
 
+    Each contact pair and approach stands back along the approach as far as keeps the
+    fingertips at the front of the held material (:func:`_flush_tips`); the grasp's
+    ``center`` is the gripper's (its TCP, between the pads), not the contacts' midpoint.
     ``clearance`` shrinks the gripper's boxes for the self-check (pads touch the part).
     """
     samples = geom.samples
