@@ -17,7 +17,8 @@ penetration a pure translation would cause where a screw was needed.
 The physics table (same run) times the physical twin on the sub-assemblies a
 plan passes through (prefixes of an assembly order): a stability check per set
 (median; the set's verdict never cached, its connected groups cached as in a plan,
-where each new set differs from the last by one part; and with no group known), a grasp check after the per-part grasp precompute
+where each new set differs from the last by one part; and with no group known), a
+grasp check after the per-part grasp precompute
 (median; first with the pairwise gripper masks cold, then warm), and a whole
 plan of the tower with the physics on against the same plan geometry-only
 (both cold: relation, contact graph and physics all computed in the run).
@@ -219,7 +220,8 @@ def physics_figures(asm: Assembly, order: list[str]) -> dict:
                   float(np.median([c for _, c in xs])) * 1e3)
            for name, xs in (("stab", stab), ("stab_cold", stab_cold), ("cold", cold),
                             ("warm", warm))}
-    return {"stab": med["stab"], "stab_cold": med["stab_cold"], "cold": med["cold"], "warm": med["warm"], "patch_s": patch_s,
+    return {"stab": med["stab"], "stab_cold": med["stab_cold"], "cold": med["cold"],
+            "warm": med["warm"], "patch_s": patch_s,
             "grasp_pre_s": grasp_pre_s, "patches": sum(len(ph.patches(a, b)) for a, b in pairs),
             "grasps": sum(len(ph.grasps(p)) for p in asm.ids) / len(asm)}
 
