@@ -203,4 +203,4 @@ def test_a_thin_gear_lying_on_a_plate_is_held_by_its_tooth_tips_from_above(tmp_p
     assert 0.030 < g.width < 0.037
     assert g.approach[2] < -0.7
     tips = g.center + fingertip_front(g.width) * g.approach
-    assert tips[2] >= -1e-4
+    assert tips[2] >= -v.contact_tolerance  # touching the plate is allowed, cutting is not
