@@ -44,6 +44,7 @@ class Physics:
         self._bodies: dict[str, Body] = {}
         self._patches: dict[frozenset[str], list[ContactPatch]] = {}
         self._grasps: dict[str, list[Grasp]] = {}
+        self._grasp_orders: dict[tuple[str, str | None], list[int]] = {}
         self._grip_points: dict[str, np.ndarray] = {}
         self._grip_mask: dict[tuple[str, str, int], tuple[int, int]] = {}
         self._envelopes: dict[tuple[str, int], np.ndarray] = {}
@@ -235,7 +236,7 @@ class Physics:
             for k in free:
                 bad = (self.grip_below_table(part, k, base, orientation)
                        if orientation is not None and self.config.table else 0)
-                for n in range(len(grasps)):
+                for n in self._grasp_order(part, orientation):
                     if bad >> n & 1:
                         continue
                     if not any(self._grip_blocked(part, j, k, n) for j in others):
@@ -243,6 +244,24 @@ class Physics:
             return None
         finally:
             self.grasp_seconds += time.perf_counter() - started
+
+    def _grasp_order(self, part: str, orientation: Orientation | None) -> list[int]:
+        """The part's grasps, those whose gripper comes most from above in the cell first
+        (in steps of 0.1 of the approach's downward component; nearest the centre of mass
+        within a step). An arm over the table reaches down most easily, and a part lying
+        at the staging area is picked from above: a side or upward approach that the
+        verifier also accepts makes the robot regrasp or fail (docs/cell.md)."""
+        key = (part, orientation.up if orientation is not None else None)
+        if key not in self._grasp_orders:
+            grasps = self.grasps(part)
+            if orientation is None or not grasps:
+                self._grasp_orders[key] = list(range(len(grasps)))
+            else:
+                down = -(np.array([g.approach for g in grasps]) @ orientation.rotation.T)[:, 2]
+                bucket = np.round(-down * 10.0)
+                self._grasp_orders[key] = [int(n) for n in np.lexsort((np.arange(len(grasps)),
+                                                                       bucket))]
+        return self._grasp_orders[key]
 
     def grasp_blockers(self, part: str, placed: frozenset[str], free: list[int], base: str,
                        orientation: Orientation | None) -> list[frozenset[str]]:
