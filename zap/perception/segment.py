@@ -104,16 +104,32 @@ def fit_table_plane(points: np.ndarray, cfg: SegmentConfig) -> tuple[np.ndarray,
     best = int(np.argmax(counts))
     normal, d = normals[best], float(offsets[best])
     band = cfg.plane_tolerance
-    for _ in range(3):
+    for _ in range(4):
         inliers = points[np.abs(points @ normal + d) < band]
         centre = inliers.mean(axis=0)
         normal = np.linalg.eigh(np.cov((inliers - centre).T))[1][:, 0]  # least-variance axis
         normal *= np.sign(normal[2])
         d = -float(normal @ centre)
-        resid = inliers @ normal + d
-        sigma = 1.4826 * float(np.median(np.abs(resid - np.median(resid))))
+        offset, sigma = shortest_half(inliers @ normal + d)
+        d -= offset
         band = min(band, max(4 * sigma, cfg.min_height))
     return np.append(normal, d), sigma
+
+
+def shortest_half(values: np.ndarray) -> tuple[float, float]:
+    """Centre and normal-equivalent sigma of the shortest interval holding half the values.
+
+    The table's residuals are noise about zero, and parts only add points above it:
+    a 3 mm baseplate's top inside the first band drew the least-squares plane up and
+    tilted it, and the median absolute deviation of that mixture put the height cut
+    at 4.7 mm, where the plate vanished. The shortest half lies in the table's own
+    points as long as they are the majority of the band (up to 50 % contamination).
+    """
+    ordered = np.sort(values)
+    half = max(1, len(ordered) // 2)
+    widths = ordered[half:] - ordered[: len(ordered) - half]
+    i = int(np.argmin(widths))
+    return float(ordered[i] + ordered[i + half]) / 2, float(widths[i]) / (2 * 0.6745)
 
 
 def pick_voxel(rig: CameraRig, depths: dict[str, np.ndarray], above: dict[str, np.ndarray],
@@ -148,8 +164,11 @@ def absorb_fragments(points: np.ndarray, comp: np.ndarray, radius: float, share:
     never on one another, so height never separates two parts, while an unseen
     riser does cut a part in two one above the other (the low step of a puzzle
     piece, a leg's tenon) with 10-12 mm between the pieces in 3D and 3-6 mm in
-    plan. Components are visited smallest first; distances are measured between
-    their points thinned to one per ``cell``, which is exact to within one cell.
+    plan. Components are visited smallest first. Distances are measured from every
+    point of the smaller component to the larger one's points thinned to one per
+    ``cell`` in plan, which overstates a gap by at most a cell's diagonal; ``cell``
+    must stay well under ``radius`` (thinning both sides at the 5 mm voxel once read a
+    tenon's 4.4 mm gap to its leg as 8.5 mm, and the tenon became a part of its own).
     """
     sizes = np.bincount(comp).astype(float)
     sizes[0] = 0
@@ -160,7 +179,7 @@ def absorb_fragments(points: np.ndarray, comp: np.ndarray, radius: float, share:
         pts = points[members[k], :2]
         _, first = np.unique(np.floor(pts / cell).astype(np.int64), axis=0, return_index=True)
         reps[k] = pts[first]
-        boxes[k] = (reps[k].min(axis=0) - radius, reps[k].max(axis=0) + radius)
+        boxes[k] = (pts.min(axis=0) - radius, pts.max(axis=0) + radius)
     lookup = np.arange(len(sizes))
     for i, small in enumerate(order):
         best, best_dist = None, radius
@@ -168,11 +187,12 @@ def absorb_fragments(points: np.ndarray, comp: np.ndarray, radius: float, share:
             if sizes[small] >= share * sizes[big]:
                 continue
             lo, hi = boxes[big]
-            if np.any(reps[small].max(axis=0) < lo) or np.any(reps[small].min(axis=0) > hi):
+            near = points[members[small], :2]
+            if np.any(near.max(axis=0) < lo) or np.any(near.min(axis=0) > hi):
                 continue
             if big not in trees:
                 trees[big] = cKDTree(reps[big])
-            dist = float(trees[big].query(reps[small], distance_upper_bound=best_dist)[0].min())
+            dist = float(trees[big].query(near, distance_upper_bound=best_dist)[0].min())
             if dist < best_dist:
                 best, best_dist = big, dist
         if best is not None:
@@ -269,7 +289,7 @@ def segment(rig: CameraRig, depths: dict[str, np.ndarray],
         empty = {v: np.zeros(depths[v].shape, dtype=np.uint16) for v in views}
         return Segmentation(plane, voxel, threshold, empty, [])
     comp, voxel = cluster_points(fused, voxel)
-    comp = absorb_fragments(fused, comp, cfg.absorb_radius, cfg.absorb_share, voxel)
+    comp = absorb_fragments(fused, comp, cfg.absorb_radius, cfg.absorb_share, cfg.absorb_radius / 8)
     comp = merge_enclosed(fused, comp, voxel)
     view_of = np.repeat(np.arange(len(views)), [len(above_idx[v]) for v in views])
     kept = real_components(comp, view_of, fused @ plane[:3] + plane[3], threshold, cfg)
