@@ -66,8 +66,9 @@ def timed_scene(assembly: Assembly, config: ObserveConfig) -> dict:
     t1, c1 = time.perf_counter(), time.process_time()
     rendered = SceneRenderer([p.mesh for p in staged.parts], config.render).render_rig(rig)
     t2, c2 = time.perf_counter(), time.process_time()
-    seg = segment(rig, {v: r.depth for v, r in rendered.items()}, config.segment)
-    reg = identify(assembly, seg, rig, config)
+    depth = {v: r.depth for v, r in rendered.items()}
+    seg = segment(rig, depth, config.segment)
+    reg = identify(assembly, seg, rig, depth, config)
     t3 = time.perf_counter()
     gt = {v: r.gt for v, r in rendered.items()}
     ids = [p.id for p in staged.parts]

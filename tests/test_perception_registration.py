@@ -209,3 +209,19 @@ def test_cli_observes_a_capture_folder_with_depth_frames(tmp_path, capsys):
     (folder / "calibration.json").write_text("{}")
     assert main(["observe", str(twin_dir), "--capture", str(folder), "--out", str(out)]) == 2
     assert "calibration.json" in capsys.readouterr().err
+
+
+def test_near_twins_are_told_apart_by_the_depth_images(tmp_path):
+    """Posts that differ only by a 10 mm cross hole (1.5 % of their volume) fit the seen
+    points equally well; the depth seen through the hole names them (truss 9/0 swapped them)."""
+    post = mf.Manifold.cube([0.03, 0.03, 0.17], True)
+    hole = mf.Manifold.cylinder(0.04, 0.005, circular_segments=24, center=True).rotate([90, 0, 0])
+    holed = post - hole.translate([0, 0, 0.06])
+    shapes = {"solid-a": post, "solid-b": post.translate([0.1, 0, 0]),
+              "holed-a": holed.translate([0.2, 0, 0]), "holed-b": holed.translate([0.3, 0, 0])}
+    posts = Assembly("posts", {pid: solid_part(pid, s) for pid, s in shapes.items()}, goal=None)
+    seg = observe(posts, tmp_path).segmentation
+    assoc = seg["association"]
+    assert assoc["errors"] == 0 and assoc["identity_accuracy"] == 1.0, assoc
+    # decided, not a coin toss: without the depth check every post is "ambiguous"
+    assert assoc["ambiguous"] == [], assoc

@@ -16,6 +16,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
+import numpy as np
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
 from zap.assembly import Assembly
@@ -23,6 +24,7 @@ from zap.perception.camera import CameraRig, RigConfig, default_rig
 from zap.perception.capture import Capture
 from zap.perception.contact_sheet import contact_sheet
 from zap.perception.crops import part_observations
+from zap.perception.depth_check import DepthEvidence, View
 from zap.perception.depth_filter import DepthFilterConfig, filter_depth
 from zap.perception.images import write_labels
 from zap.perception.metrics import cluster_majority, segmentation_metrics
@@ -71,11 +73,15 @@ def instance_ids(reg: Registration) -> list[str]:
     return [m.part if m.part is not None else f"unmatched-{m.instance}" for m in reg.matches]
 
 
-def identify(assembly: Assembly, seg: Segmentation, rig: CameraRig, config: ObserveConfig) -> Registration:
-    """Register every instance against the twin's meshes (assembled pose) and assign ids."""
+def identify(assembly: Assembly, seg: Segmentation, rig: CameraRig, depth: dict[str, np.ndarray],
+             config: ObserveConfig) -> Registration:
+    """Register every instance against the twin's meshes (assembled pose) and assign ids;
+    near-twins are checked against the (filtered) depth images the instances came from."""
     models = build_models({pid: part.mesh for pid, part in assembly.parts.items()}, config.register)
+    evidence = DepthEvidence([View(rig[v], depth[v], seg.labels[v]) for v in rig.views], seg.plane,
+                             config.register.contradiction_cuts * seg.height_threshold)
     return register(seg.clusters, models, seg.plane, seg.voxel, seg.height_threshold, config.register,
-                    list(rig.cameras.values()))
+                    list(rig.cameras.values()), evidence)
 
 
 def write_outputs(out_dir: Path, capture: Capture, seg: Segmentation, ids: list[str],
@@ -138,7 +144,7 @@ def observe(assembly: Assembly, out_dir: str | Path, config: ObserveConfig | Non
         step("segmenting")
         seg = segment(rig, capture.depth, cfg.segment)
         step("registering")
-        reg = identify(assembly, seg, rig, cfg)
+        reg = identify(assembly, seg, rig, capture.depth, cfg)
         gt = {v: r.gt for v, r in rendered.items()}
         part_ids = [p.id for p in staged.parts]
         metrics = segmentation_metrics(seg.labels, gt, len(part_ids), len(seg.clusters))
@@ -176,7 +182,7 @@ def observe_capture(capture: Capture, out_dir: str | Path, config: ObserveConfig
         if twin is None:
             ids = [f"obj-{k}" for k in range(len(seg.clusters))]
         else:
-            reg = identify(twin, seg, capture.rig, cfg)
+            reg = identify(twin, seg, capture.rig, capture.depth, cfg)
             write_registration(out, reg)
             ids = instance_ids(reg)
             segmentation["registration"] = {"unmatched": [i for i in ids if i.startswith("unmatched-")],

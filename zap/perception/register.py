@@ -26,6 +26,7 @@ import trimesh
 from scipy.optimize import linear_sum_assignment
 from scipy.spatial import cKDTree
 
+from zap.perception.depth_check import DepthEvidence, contradicted
 from zap.perception.staging import support_hull
 
 INFEASIBLE = 1e6
@@ -43,6 +44,9 @@ class RegisterConfig:
     ``accept_voxels`` observed voxels, if more) and ``min_coverage`` of the model's
     surface that the cameras would see was seen. ``ambiguous_margin``: a differently
     shaped part whose cost is within this factor of the best makes the match ambiguous.
+    Such near-twins are checked against the depth images (:mod:`depth_check`): each
+    pixel that contradicts one twin more than the best-agreeing twin raises its cost by
+    1 / ``contradiction_pixels`` of itself.
     """
 
     voxel: float | None = None
@@ -59,6 +63,8 @@ class RegisterConfig:
     min_coverage: float = 0.6
     coverage_weight: float = 0.5  # cost of an unseen share of the model, in voxels per unit share
     ambiguous_margin: float = 1.25
+    contradiction_pixels: float = 10.0  # contradicted pixels that double a near-twin's cost
+    contradiction_cuts: float = 2.0  # a pixel off by this many height cuts (8 sigma) contradicts
 
 
 @dataclass
@@ -344,29 +350,41 @@ def on_table(model: TwinModel, pose: np.ndarray, table_z: float) -> np.ndarray:
 
 
 def register_pair(model: TwinModel, obs: Observed, voxel: float, height_cut: float,
-                  cfg: RegisterConfig) -> tuple[float, float, float, np.ndarray]:
-    """Best (cost, residual, coverage, pose) of one part on one instance; cost INFEASIBLE if none."""
+                  cfg: RegisterConfig, refine_count: int | None = None
+                  ) -> list[tuple[float, float, float, np.ndarray]]:
+    """(cost, residual, coverage, pose) of one part on one instance from the best
+    ``refine_count`` (default ``cfg.refine``; 0 = all) candidates, cheapest first; empty if none."""
     starts = candidates(model, obs, voxel, cfg)
-    if not starts:
-        return INFEASIBLE, np.inf, 0.0, np.eye(4)
     few = obs.points[:: max(1, len(obs.points) // COARSE_POINTS)]
     coarse = sorted((fit_residual(model, few, p), i) for i, p in enumerate(starts))
-    best = (INFEASIBLE, np.inf, 0.0, np.eye(4))
-    for _, i in coarse[:cfg.refine]:
+    count = cfg.refine if refine_count is None else refine_count or len(coarse)
+    fits = []
+    for _, i in coarse[:count]:
         pose = refine(model, obs, starts[i], voxel, cfg)
-        cost, residual, coverage = score(model, obs, pose, voxel, height_cut, cfg)
-        if cost < best[0]:
-            best = (cost, residual, coverage, pose)
-    return best
+        fits.append((*score(model, obs, pose, voxel, height_cut, cfg), pose))
+    return sorted(fits, key=lambda fit: fit[0])
+
+
+def verified_fit(model: TwinModel, obs: Observed, label: int, evidence: DepthEvidence, voxel: float,
+                 height_cut: float, cfg: RegisterConfig) -> tuple[float, float, float, float, np.ndarray]:
+    """(contradicted pixels, cost, residual, coverage, pose): of every resting pose refined, the
+    one the depth images contradict least, among those that fit the points nearly as well as the
+    best. The point fit alone may pick any turn of a post about its axis; only the depth
+    images show which turn puts its hole where the hole was seen."""
+    fits = register_pair(model, obs, voxel, height_cut, cfg, refine_count=0)
+    fits = [fit for fit in fits if fit[0] <= cfg.ambiguous_margin * fits[0][0]]
+    checked = [(contradicted(evidence, model.mesh, model.hull, fit[3], label), *fit) for fit in fits]
+    return min(checked, key=lambda c: (c[0], c[1]))
 
 
 def register(clusters: list[np.ndarray], models: list[TwinModel], plane: np.ndarray, voxel: float,
              height_cut: float, config: RegisterConfig | None = None,
-             cameras: list | None = None) -> Registration:
+             cameras: list | None = None, evidence: DepthEvidence | None = None) -> Registration:
     """Identify and pose every instance (fused table-frame points) against the twin's parts.
 
     ``cameras`` (the rig that saw them) tell which surfaces of a posed model should have
-    been seen; without them an overhead view is assumed.
+    been seen; without them an overhead view is assumed. ``evidence`` (the depth images
+    and labels; instance k is label k + 1) settles near-twins (:func:`settle_near_twins`).
     """
     cfg = config or RegisterConfig()
     voxel = cfg.voxel or voxel
@@ -380,12 +398,41 @@ def register(clusters: list[np.ndarray], models: list[TwinModel], plane: np.ndar
                 for k, c in enumerate(clusters)]
     for i, obs in enumerate(observed):
         for j, model in enumerate(models):
-            c, r, cov, pose = register_pair(model, obs, voxel, height_cut, cfg)
+            fits = register_pair(model, obs, voxel, height_cut, cfg)
+            if not fits:
+                continue
+            c, r, cov, pose = fits[0]
             ok = r <= accept and cov >= cfg.min_coverage
             cost[i, j] = c if ok else INFEASIBLE
             residual[i, j], coverage[i, j], poses[i, j] = r, cov, pose
+    if evidence is not None:
+        for i, obs in enumerate(observed):
+            settle_near_twins(i, obs, cost, residual, coverage, poses, models, evidence, voxel,
+                              height_cut, accept, cfg)
     centroids = np.array([c.mean(axis=0) for c in clusters]).reshape(-1, 3)
     return assign(cost, residual, coverage, poses, centroids, models, accept, cfg)
+
+
+def settle_near_twins(i: int, obs: Observed, cost: np.ndarray, residual: np.ndarray,
+                      coverage: np.ndarray, poses: np.ndarray, models: list[TwinModel],
+                      evidence: DepthEvidence, voxel: float, height_cut: float, accept: float,
+                      cfg: RegisterConfig) -> None:
+    """Where differently shaped parts fit instance ``i`` within the ambiguity margin, check
+    each against the depth images and raise the cost of those contradicted more than the
+    best-agreeing one (in place)."""
+    feasible = np.flatnonzero(cost[i] < INFEASIBLE)
+    if not len(feasible):
+        return
+    close = [int(j) for j in feasible if cost[i, j] <= cfg.ambiguous_margin * cost[i, feasible].min()]
+    if len({models[j].group for j in close}) < 2:
+        return
+    checked = {j: verified_fit(models[j], obs, i + 1, evidence, voxel, height_cut, cfg) for j in close}
+    base = min(c[0] for c in checked.values())
+    for j, (bad, c, r, cov, pose) in checked.items():
+        if r > accept or cov < cfg.min_coverage:
+            continue  # the pose the depth images prefer does not fit the points: keep the first
+        cost[i, j] = c * (1.0 + (bad - base) / cfg.contradiction_pixels)
+        residual[i, j], coverage[i, j], poses[i, j] = r, cov, pose
 
 
 def assign(cost: np.ndarray, residual: np.ndarray, coverage: np.ndarray, poses: np.ndarray,
