@@ -125,6 +125,7 @@ def test_real_capture_path_reproduces_the_twin_segmentation(chair_out, tmp_path)
 def test_real_capture_errors_name_the_file(chair_out, tmp_path):
     _, _, out = chair_out
     shutil.copytree(out / "views", tmp_path / "cap")
+    side_camera = (tmp_path / "cap" / "side" / "camera.json").read_text()
     (tmp_path / "cap" / "side" / "camera.json").unlink()
     calibration = (tmp_path / "cap" / "calibration.json").read_text()
     (tmp_path / "cap" / "calibration.json").unlink()
@@ -136,7 +137,7 @@ def test_real_capture_errors_name_the_file(chair_out, tmp_path):
     with pytest.raises(ZapError, match="calibration has no camera for \\['top'\\]"):
         load_real_capture(tmp_path / "cap")
     (tmp_path / "cap" / "calibration.json").unlink()
-    shutil.copy(out / "views" / "front" / "camera.json", tmp_path / "cap" / "side" / "camera.json")
+    (tmp_path / "cap" / "side" / "camera.json").write_text(side_camera)
     Image.fromarray(np.zeros((10, 10), np.uint16)).save(tmp_path / "cap" / "top" / "depth.png")
     with pytest.raises(ZapError, match="depth.png"):
         load_real_capture(tmp_path / "cap")

@@ -9,7 +9,7 @@ the twin places its cameras with :func:`default_rig`, a real capture reads them 
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -106,7 +106,8 @@ class RigConfig:
 
     Front stays low, side higher and top nearly overhead, so the views differ in
     height as the paper's rig does and a part hidden in one is seen by another.
-    The 615 px focal length at 640x480 matches a D435 colour stream.
+    The 615 px focal length at 640x480 matches a D435 colour stream. With ``portrait``
+    a camera is mounted on its side (480 x 640) where that frames the layout closer.
     """
 
     width: int = 640
@@ -115,8 +116,10 @@ class RigConfig:
     elevation: dict[str, float] = field(
         default_factory=lambda: {"front": 30.0, "side": 50.0, "top": 82.0})
     margin: float = 0.06  # fraction of the image kept free around the layout
+    portrait: bool = True
 
 
+PORTRAIT_GAIN = 0.95  # portrait only when it stands at least 5 % closer: a camera's usual mount otherwise
 AZIMUTH = {"front": -90.0, "side": 0.0, "top": -90.0}  # camera stands on -y, +x, -y (degrees)
 
 
@@ -134,8 +137,22 @@ def look_at(eye: np.ndarray, target: np.ndarray) -> np.ndarray:
 
 
 def fit_camera(view: str, bounds: np.ndarray, config: RigConfig) -> Camera:
-    """Place one camera of the rig on its viewing direction just far enough to see the whole box."""
-    return frame_box(bounds, config.elevation[view], AZIMUTH[view], config)
+    """Place one camera of the rig on its viewing direction just far enough to see the whole box,
+    in landscape or (``config.portrait``) portrait, whichever stands closer.
+
+    Depth noise grows with the square of the distance. The side camera looks along the
+    layout's x, so a long layout fills its short image side: on the 1.25 m bookcase
+    layout, portrait brings it from 1.79 m to 1.44 m (noise 0.65x), and the panels that
+    the noise had joined come apart.
+    """
+    landscape = frame_box(bounds, config.elevation[view], AZIMUTH[view], config)
+    if not config.portrait or config.width == config.height:
+        return landscape
+    portrait = frame_box(bounds, config.elevation[view], AZIMUTH[view],
+                         replace(config, width=config.height, height=config.width))
+    centre = bounds.mean(axis=0)
+    gain = np.linalg.norm(portrait.position - centre) / np.linalg.norm(landscape.position - centre)
+    return portrait if gain < PORTRAIT_GAIN else landscape
 
 
 def frame_box(bounds: np.ndarray, elevation_deg: float, azimuth_deg: float,
