@@ -5,6 +5,7 @@ rotation and translation errors) per family and size.
     .venv/bin/python benchmarks/perception.py [--quick] [--sections time,real,noise,spacing,poses]
     .venv/bin/python benchmarks/perception.py --survey [--families bookcase,chest] [--seeds 2] [--clean]
     .venv/bin/python benchmarks/perception.py --real-parts [--clean]   # per part, the real assets
+    .venv/bin/python benchmarks/perception.py --whole-suite LOG.jsonl [--clean] [--stride 3]
 
 Observations are rendered with the D435-like noise model (``DepthNoise()``, 8 frames per camera,
 filtered) unless ``--clean``.
@@ -284,6 +285,90 @@ def section_survey(families: list[str], seeds: int, noise: bool, max_parts: int 
         console.print(line)
 
 
+def suite_scene_row(slot, noise: bool) -> dict:
+    """Observe one planned suite slot; every figure the whole-suite table needs, and its times."""
+    from zap.bench.suite import generate  # a higher layer, only for this benchmark
+
+    row = {"slot": slot.index, "tier": slot.tier, "category": slot.category, "family": slot.family,
+           "n_parts": slot.n_parts, "seed": slot.seed, "noise": noise}
+    try:
+        assembly = generate(slot.family, slot.n_parts, slot.seed)
+    except (ValueError, ZapError) as exc:
+        return {**row, "generate_error": str(exc).splitlines()[0]}
+    config = ObserveConfig(render=RenderConfig(noise=DepthNoise() if noise else None))
+    with tempfile.TemporaryDirectory() as tmp:
+        start, cpu = time.perf_counter(), time.process_time()
+        seg = observe(assembly, tmp, config).segmentation
+        wall, cpu = time.perf_counter() - start, time.process_time() - cpu
+    assoc = seg["association"]
+    instances = [i for i in assoc["instances"] if i["truth"] is not None]
+    return {**row, "wall_s": round(wall, 2), "cpu_s": round(cpu, 2), "load": os.getloadavg()[0],
+            "parts": seg["parts"],
+            **{k: seg[k] for k in ("clusters", "missed", "merged", "split", "miou_mean")},
+            **{k: len(assoc[k]) for k in ("unmatched", "unseen_parts", "wrong_id", "ambiguous")},
+            "identity_accuracy": assoc["identity_accuracy"], "pose_recall": assoc["pose_recall"],
+            "correct": sum(bool(i["correct_id"]) for i in instances),
+            "add_s_rel": [i["add_s_rel"] for i in instances if i["correct_id"]],
+            "failed": bool(assoc["errors"] or seg["merged"] or seg["split"] or seg["missed"])}
+
+
+def section_whole_suite(seed: int, noise: bool, log: Path, stride: int) -> None:
+    """The suite's 150 planned slots (``plan_suite``; every ``stride``-th), observed one by one;
+    each scene is appended to ``log`` as a JSON line, so an interrupted run resumes."""
+    import json
+
+    from zap.bench.suite.build import plan_suite  # a higher layer, only for this benchmark
+
+    slots = plan_suite(seed)[::stride]
+    done = {}
+    if log.exists():
+        for line in log.read_text().splitlines():
+            r = json.loads(line)
+            done[(r["slot"], r["noise"])] = r
+    for slot in slots:
+        if (slot.index, noise) in done:
+            continue
+        row = suite_scene_row(slot, noise)
+        with log.open("a") as fh:
+            fh.write(json.dumps(row) + "\n")
+        done[(slot.index, noise)] = row
+        console.print(f"  {slot.index:03d} {slot.family} {slot.n_parts}: "
+                      + (row.get("generate_error") or f"identity {row['identity_accuracy']:.3f}, "
+                         f"{row['wall_s']:.1f} s{'  FAILED' if row['failed'] else ''}"))
+    rows = [done[(s.index, noise)] for s in slots if "generate_error" not in done[(s.index, noise)]]
+    table = Table(title=f"whole suite (plan_suite({seed}), {len(rows)} of {len(slots)} slots generated), "
+                        f"depth noise {'on' if noise else 'off'}; load average "
+                        f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+    for col in ("tier", "scenes", "parts", "missed", "merged", "split", "unmatched", "unseen",
+                "wrong id", "ambiguous", "identity acc", "pose recall", "ADD-S/d median",
+                "ADD-S/d max", "scenes failed", "observe s median", "observe s max", "CPU s median"):
+        table.add_column(col, justify="right")
+    for tier in ("simple", "medium", "hard", "all"):
+        sel = [r for r in rows if tier in ("all", r["tier"])]
+        if not sel:
+            continue
+        parts = sum(r["parts"] for r in sel)
+        rel = [x for r in sel for x in r["add_s_rel"]]
+        table.add_row(tier, str(len(sel)), str(parts),
+                      *(str(sum(r[k] for r in sel)) for k in ("missed", "merged", "split", "unmatched",
+                                                              "unseen_parts", "wrong_id", "ambiguous")),
+                      f"{sum(r['correct'] for r in sel) / parts:.3f}",
+                      f"{sum(r['pose_recall'] * r['parts'] for r in sel) / parts:.3f}",
+                      f"{np.median(rel):.3f}", f"{max(rel):.3f}", str(sum(r["failed"] for r in sel)),
+                      f"{np.median([r['wall_s'] for r in sel]):.1f}", f"{max(r['wall_s'] for r in sel):.1f}",
+                      f"{np.median([r['cpu_s'] for r in sel]):.1f}")
+    console.print(table)
+    for r in rows:
+        if r["failed"]:
+            console.print(f"{r['slot']:03d} {r['family']} {r['n_parts']}/{r['seed']}: missed {r['missed']}, "
+                          f"merged {r['merged']}, split {r['split']}, unmatched {r['unmatched']}, "
+                          f"unseen {r['unseen_parts']}, wrong {r['wrong_id']}")
+    for s in slots:
+        if "generate_error" in done[(s.index, noise)]:
+            console.print(f"{s.index:03d} {s.family} {s.n_parts}/{s.seed}: "
+                          f"{done[(s.index, noise)]['generate_error']}")
+
+
 def section_noise_curve(scenes: list[str], levels: list[float], frames: int) -> None:
     """Failure rate against the sensor's noise level (sigma at 1 m), on named suite scenes."""
     from zap.bench.suite import generate  # a higher layer, only for this benchmark
@@ -359,12 +444,19 @@ def main() -> None:
                         help="survey / real parts: clean depth instead of the D435-like noise")
     parser.add_argument("--real-parts", action="store_true",
                         help="only the per-part registration table of the real assemblies")
+    parser.add_argument("--whole-suite", default=None, metavar="LOG",
+                        help="observe the suite's planned slots; one JSON line per scene in LOG (resumes)")
+    parser.add_argument("--suite-seed", type=int, default=0, help="whole suite: plan_suite's seed")
+    parser.add_argument("--stride", type=int, default=1, help="whole suite: every n-th slot only")
     parser.add_argument("--noise-curve", default=None,
                         help="failure vs noise level on these suite scenes, e.g. chest:16:1,table:16:0")
     parser.add_argument("--levels", default="0,1,2,3,4", help="noise curve: sigma at 1 m, mm")
     parser.add_argument("--frames", type=int, default=ObserveConfig.frames,
                         help="noise curve: depth frames per camera")
     args = parser.parse_args()
+    if args.whole_suite:
+        section_whole_suite(args.suite_seed, not args.clean, Path(args.whole_suite), args.stride)
+        return
     if args.noise_curve:
         section_noise_curve(args.noise_curve.split(","), [float(x) for x in args.levels.split(",")],
                             args.frames)
