@@ -225,3 +225,24 @@ def test_near_twins_are_told_apart_by_the_depth_images(tmp_path):
     assert assoc["errors"] == 0 and assoc["identity_accuracy"] == 1.0, assoc
     # decided, not a coin toss: without the depth check every post is "ambiguous"
     assert assoc["ambiguous"] == [], assoc
+
+
+def test_depth_check_counts_the_pixels_seen_through_a_hole():
+    """The solid twin is contradicted where the camera sees the table through the hole; the
+    holed part at its own pose nowhere, and a pose turned so the hole faces away is."""
+    from zap.perception.depth_check import DepthEvidence, View, contradicted
+
+    post = to_trimesh(mf.Manifold.cube([0.17, 0.03, 0.03], True).translate([0, 0, 0.015]))
+    holed = to_trimesh(mf.Manifold.cube([0.17, 0.03, 0.03], True).translate([0, 0, 0.015])
+                       - mf.Manifold.cylinder(0.1, 0.005, circular_segments=24, center=True))
+    rig = default_rig(holed.bounds)
+    rendered = SceneRenderer([holed]).render_rig(rig)
+    views = [View(rig[v], rendered[v].depth, rendered[v].gt) for v in rig.views]
+    evidence = DepthEvidence(views, np.array([0.0, 0.0, 1.0, 0.0]), tolerance=0.004)
+    hull = np.asarray(post.convex_hull.vertices)
+    assert contradicted(evidence, holed, hull, np.eye(4), label=1) == 0
+    through = contradicted(evidence, post, hull, np.eye(4), label=1)
+    # the lone post fills the frames: its hole covers over a thousand pixels of the views
+    assert through > 500
+    turned = trimesh.transformations.rotation_matrix(np.pi / 2, [1, 0, 0], [0, 0, 0.015])
+    assert contradicted(evidence, holed, hull, turned, label=1) > through / 2
