@@ -302,7 +302,14 @@ def suite_scene_row(slot, noise: bool) -> dict:
         wall, cpu = time.perf_counter() - start, time.process_time() - cpu
     assoc = seg["association"]
     instances = [i for i in assoc["instances"] if i["truth"] is not None]
+    staged = stage(assembly, config.staging)  # the same layout observe() made: its size and cameras
+    rig = default_rig(staged.bounds, config.rig)
+    centre = staged.bounds.mean(axis=0)
     return {**row, "wall_s": round(wall, 2), "cpu_s": round(cpu, 2), "load": os.getloadavg()[0],
+            "layout_m": float(np.ptp(staged.bounds[:, :2], axis=0).max()),
+            "camera_m": max(float(np.linalg.norm(c.position - centre)) for c in rig.cameras.values()),
+            "thinnest_mm": 1000 * min(float(p.mesh.extents[2]) for p in staged.parts),
+            "cut_mm": 1000 * seg["height_threshold_m"], "voxel_mm": 1000 * seg["voxel_m"],
             "parts": seg["parts"],
             **{k: seg[k] for k in ("clusters", "missed", "merged", "split", "miou_mean")},
             **{k: len(assoc[k]) for k in ("unmatched", "unseen_parts", "wrong_id", "ambiguous")},
@@ -310,6 +317,27 @@ def suite_scene_row(slot, noise: bool) -> dict:
             "correct": sum(bool(i["correct_id"]) for i in instances),
             "add_s_rel": [i["add_s_rel"] for i in instances if i["correct_id"]],
             "failed": bool(assoc["errors"] or seg["merged"] or seg["split"] or seg["missed"])}
+
+
+def size_table(rows: list[dict], logged: list[dict]) -> None:
+    """Failure rate against the farthest camera's distance (the layout's size sets it, and the
+    D435's noise grows with its square); a scene's layout is the same with noise on or off,
+    so the distance may come from either run's line."""
+    distance = {r["slot"]: r["camera_m"] for r in logged if "camera_m" in r}
+    known = [r for r in rows if r["slot"] in distance]
+    if not known:
+        return
+    table = Table(title="failure vs camera distance (the layout's size)")
+    for col in ("farthest camera m", "scenes", "failed", "failure rate", "identity acc"):
+        table.add_column(col, justify="right")
+    edges = (0.0, 1.0, 1.5, 2.0, 3.0, np.inf)
+    for lo, hi in zip(edges[:-1], edges[1:], strict=True):
+        sel = [r for r in known if lo <= distance[r["slot"]] < hi]
+        if sel:
+            failed = sum(r["failed"] for r in sel)
+            table.add_row(f"{lo:g}-{hi:g}", str(len(sel)), str(failed), f"{failed / len(sel):.2f}",
+                          f"{sum(r['correct'] for r in sel) / sum(r['parts'] for r in sel):.3f}")
+    console.print(table)
 
 
 def section_whole_suite(seed: int, noise: bool, log: Path, stride: int) -> None:
@@ -358,6 +386,7 @@ def section_whole_suite(seed: int, noise: bool, log: Path, stride: int) -> None:
                       f"{np.median([r['wall_s'] for r in sel]):.1f}", f"{max(r['wall_s'] for r in sel):.1f}",
                       f"{np.median([r['cpu_s'] for r in sel]):.1f}")
     console.print(table)
+    size_table(rows, list(done.values()))
     for r in rows:
         if r["failed"]:
             console.print(f"{r['slot']:03d} {r['family']} {r['n_parts']}/{r['seed']}: missed {r['missed']}, "
