@@ -33,6 +33,7 @@ INFEASIBLE = 1e6
 MIN_GICP_POINTS = 20
 COVERAGE_POINTS = 4000
 COARSE_POINTS = 300
+FOOTPRINT_TRIM = 1.0  # percent of an instance's points left out at each side of its footprint
 
 
 @dataclass(frozen=True)
@@ -166,6 +167,22 @@ def footprint_frame(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return to_rect, np.asarray(extents, dtype=float)
 
 
+def seen_footprint(xy: np.ndarray, trim: float) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`footprint_frame` of observed points, its sides from the ``trim`` .. 100 - ``trim``
+    percentiles: a 42 mm table leg seen at 2 m carries a few stray points 15 mm off each side
+    (1 % of them), which made its rectangle 73 mm wide and failed the size test."""
+    to_rect, _ = footprint_frame(xy)
+    local = xy @ to_rect[:2, :2].T + to_rect[:2, 2]
+    lo, hi = np.percentile(local, [trim, 100 - trim], axis=0)
+    shift = np.eye(3)
+    shift[:2, 2] = -(lo + hi) / 2
+    to_rect, extents = shift @ to_rect, hi - lo
+    if extents[1] > extents[0]:
+        to_rect = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]) @ to_rect
+        extents = extents[::-1]
+    return to_rect, extents
+
+
 def planar(to_rect: np.ndarray) -> np.ndarray:
     """A 3x3 planar rigid transform as a 4x4 about z."""
     out = np.eye(4)
@@ -239,7 +256,7 @@ def observe_instance(points: np.ndarray, plane: np.ndarray, voxel: float, max_po
     if len(pts) > max_points:
         pts = pts[np.random.default_rng(seed).choice(len(pts), max_points, replace=False)]
     table_z = float(-plane[3] / plane[2])
-    to_rect, extents = footprint_frame(every[:, :2])
+    to_rect, extents = seen_footprint(every[:, :2], FOOTPRINT_TRIM)
     cloud, _ = small_gicp.preprocess_points(pts, downsampling_resolution=voxel / 4, num_neighbors=10)
     return Observed(pts, cKDTree(every), cloud, planar(to_rect), extents,
                     float(np.percentile(every[:, 2], 99.5) - table_z), table_z, cameras)

@@ -18,7 +18,7 @@ from scipy import ndimage
 from scipy.spatial import ConvexHull, QhullError, cKDTree
 
 from zap.errors import ZapError
-from zap.perception.camera import CameraRig
+from zap.perception.camera import Camera, CameraRig
 
 MAX_VOXELS = 60_000_000
 
@@ -41,6 +41,10 @@ class SegmentConfig:
     Parts lie apart on the table, never on or under each other, so a component
     whose points lie mostly inside a larger one's footprint (the convex hull of
     its points seen from above) is part of it: a brace seen through a frame.
+    The preparation region is what ``region_view`` (the overhead camera) frames:
+    points outside its image are left out, since the low cameras also see the bare
+    table far beyond the layout, where their noise (growing with the square of the
+    distance) outgrows the cut fitted on the whole table.
     """
 
     voxel: float | None = None
@@ -57,6 +61,7 @@ class SegmentConfig:
     min_voxel: float = 0.002
     fill_px: int = 2
     seed: int = 0
+    region_view: str | None = "top"
 
 
 @dataclass
@@ -267,6 +272,12 @@ def fill_holes(labels: np.ndarray, depth: np.ndarray, radius: int) -> np.ndarray
     return out
 
 
+def in_frame(camera: Camera, points: np.ndarray) -> np.ndarray:
+    """Which points project inside ``camera``'s image."""
+    uv, z = camera.project(points)
+    return (z > 0) & np.all((uv >= 0) & (uv <= [camera.width - 1, camera.height - 1]), axis=1)
+
+
 def segment(rig: CameraRig, depths: dict[str, np.ndarray],
             config: SegmentConfig | None = None) -> Segmentation:
     """Segment the instances seen in ``depths`` (per view, camera-z metres, 0 = no data)."""
@@ -282,6 +293,8 @@ def segment(rig: CameraRig, depths: dict[str, np.ndarray],
     above_pts, above_idx = {}, {}
     for v, (pts, idx) in back.items():
         keep = pts @ plane[:3] + plane[3] > threshold
+        if cfg.region_view in rig.cameras:
+            keep &= in_frame(rig[cfg.region_view], pts)
         above_pts[v], above_idx[v] = pts[keep], idx[keep]
     voxel = pick_voxel(rig, depths, above_idx, cfg)
     fused = np.concatenate([above_pts[v] for v in views])
