@@ -246,3 +246,18 @@ def test_depth_check_counts_the_pixels_seen_through_a_hole():
     assert through > 500
     turned = trimesh.transformations.rotation_matrix(np.pi / 2, [1, 0, 0], [0, 0, 0.015])
     assert contradicted(evidence, holed, hull, turned, label=1) > through / 2
+
+
+def test_a_few_stray_points_do_not_widen_an_instance_footprint():
+    """A 42 mm leg seen at 2 m carries 1 % of stray points 15 mm off its sides."""
+    from zap.perception.register import FOOTPRINT_TRIM, seen_footprint
+
+    rng = np.random.default_rng(0)
+    leg = rng.uniform([-0.21, -0.021], [0.21, 0.021], size=(5000, 2))
+    stray = rng.uniform([-0.2, -0.036], [0.2, 0.036], size=(50, 2))
+    turn = trimesh.transformations.rotation_matrix(0.3, [0, 0, 1])[:2, :2]
+    points = np.vstack([leg, stray]) @ turn.T + [0.5, 0.2]
+    to_rect, extents = seen_footprint(points, FOOTPRINT_TRIM)
+    assert extents == pytest.approx([0.42, 0.042], abs=0.01)
+    centre = np.linalg.solve(to_rect[:2, :2], -to_rect[:2, 2])  # the rectangle's centre, table frame
+    assert centre == pytest.approx([0.5, 0.2], abs=0.005)

@@ -14,7 +14,7 @@ import pytest
 
 from zap.assembly import Assembly, Part
 from zap.bench.suite import generate
-from zap.perception import StagingConfig, observe, stage
+from zap.perception import DepthNoise, ObserveConfig, RenderConfig, StagingConfig, observe, stage
 from zap.perception.synthetic import to_trimesh
 
 pytestmark = pytest.mark.slow
@@ -55,3 +55,12 @@ def test_layout_keeps_small_parts_in_view_and_the_gap_in_scale():
             and dowel[0, 1] < carcass[1, 1]
         assert not behind_y and not behind_x, (dowel, carcass)
     assert np.all([p.mesh.bounds[0, 2] == pytest.approx(0, abs=1e-9) for p in staged.parts])
+
+
+def test_table_legs_seen_at_two_metres_are_named(tmp_path):
+    """Suite slot 129 (``table`` 12 parts), D435-like noise on: stray points widened two 42 mm
+    legs' footprints to 73 mm, past the size test, and they were left unmatched."""
+    assembly = generate("table", 12, 584160037)
+    config = ObserveConfig(render=RenderConfig(noise=DepthNoise()))
+    seg = observe(assembly, tmp_path, config).segmentation
+    assert seg["association"]["errors"] == 0, seg["association"]
