@@ -340,6 +340,40 @@ def size_table(rows: list[dict], logged: list[dict]) -> None:
     console.print(table)
 
 
+def suite_markdown(log: Path) -> None:
+    """Per scene, noise on and off side by side: the table docs/perception_suite.md holds."""
+    import json
+
+    rows: dict[int, dict[bool, dict]] = {}
+    for line in log.read_text().splitlines():
+        r = json.loads(line)
+        rows.setdefault(r["slot"], {})[r["noise"]] = r
+
+    def verdict(r: dict | None) -> str:
+        if r is None:
+            return "-"
+        if "generate_error" in r:
+            return "not generated"
+        bad = [f"{r[k]} {k.split('_')[0]}" for k in ("missed", "merged", "split", "unmatched",
+                                                      "unseen_parts", "wrong_id") if r[k]]
+        return ", ".join(bad) or "ok"
+
+    print("| slot | tier | family | parts | layout m | farthest camera m | noise on: observe s (CPU s) "
+          "| identity | result | noise off: observe s (CPU s) | identity | result |")
+    print("|---:|---|---|---:|---:|---:|---:|---:|---|---:|---:|---|")
+    for slot in sorted(rows):
+        on, off = rows[slot].get(True), rows[slot].get(False)
+        first = on or off
+        size = next((r for r in (off, on) if r and "layout_m" in r), None)
+        cells = [f"{first['slot']:03d}", first["tier"], first["family"], str(first["n_parts"]),
+                 f"{size['layout_m']:.2f}" if size else "-", f"{size['camera_m']:.2f}" if size else "-"]
+        for r in (on, off):
+            timed = r is not None and "wall_s" in r
+            cells += [f"{r['wall_s']:.1f} ({r['cpu_s']:.1f})" if timed else "-",
+                      f"{r['identity_accuracy']:.3f}" if timed else "-", verdict(r)]
+        print("| " + " | ".join(cells) + " |")
+
+
 def section_whole_suite(seed: int, noise: bool, log: Path, stride: int) -> None:
     """The suite's 150 planned slots (``plan_suite``; every ``stride``-th), observed one by one;
     each scene is appended to ``log`` as a JSON line, so an interrupted run resumes."""
@@ -476,6 +510,8 @@ def main() -> None:
     parser.add_argument("--whole-suite", default=None, metavar="LOG",
                         help="observe the suite's planned slots; one JSON line per scene in LOG (resumes)")
     parser.add_argument("--suite-seed", type=int, default=0, help="whole suite: plan_suite's seed")
+    parser.add_argument("--markdown", action="store_true",
+                        help="whole suite: print the per-scene table of LOG (noise on and off) and stop")
     parser.add_argument("--stride", type=int, default=1, help="whole suite: every n-th slot only")
     parser.add_argument("--noise-curve", default=None,
                         help="failure vs noise level on these suite scenes, e.g. chest:16:1,table:16:0")
@@ -483,6 +519,9 @@ def main() -> None:
     parser.add_argument("--frames", type=int, default=ObserveConfig.frames,
                         help="noise curve: depth frames per camera")
     args = parser.parse_args()
+    if args.whole_suite and args.markdown:
+        suite_markdown(Path(args.whole_suite))
+        return
     if args.whole_suite:
         section_whole_suite(args.suite_seed, not args.clean, Path(args.whole_suite), args.stride)
         return
