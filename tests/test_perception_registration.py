@@ -209,3 +209,55 @@ def test_cli_observes_a_capture_folder_with_depth_frames(tmp_path, capsys):
     (folder / "calibration.json").write_text("{}")
     assert main(["observe", str(twin_dir), "--capture", str(folder), "--out", str(out)]) == 2
     assert "calibration.json" in capsys.readouterr().err
+
+
+def test_near_twins_are_told_apart_by_the_depth_images(tmp_path):
+    """Posts that differ only by a 10 mm cross hole (1.5 % of their volume) fit the seen
+    points equally well; the depth seen through the hole names them (truss 9/0 swapped them)."""
+    post = mf.Manifold.cube([0.03, 0.03, 0.17], True)
+    hole = mf.Manifold.cylinder(0.04, 0.005, circular_segments=24, center=True).rotate([90, 0, 0])
+    holed = post - hole.translate([0, 0, 0.06])
+    shapes = {"solid-a": post, "solid-b": post.translate([0.1, 0, 0]),
+              "holed-a": holed.translate([0.2, 0, 0]), "holed-b": holed.translate([0.3, 0, 0])}
+    posts = Assembly("posts", {pid: solid_part(pid, s) for pid, s in shapes.items()}, goal=None)
+    seg = observe(posts, tmp_path).segmentation
+    assoc = seg["association"]
+    assert assoc["errors"] == 0 and assoc["identity_accuracy"] == 1.0, assoc
+    # decided, not a coin toss: without the depth check every post is "ambiguous"
+    assert assoc["ambiguous"] == [], assoc
+
+
+def test_depth_check_counts_the_pixels_seen_through_a_hole():
+    """The solid twin is contradicted where the camera sees the table through the hole; the
+    holed part at its own pose nowhere, and a pose turned so the hole faces away is."""
+    from zap.perception.depth_check import DepthEvidence, View, contradicted
+
+    post = to_trimesh(mf.Manifold.cube([0.17, 0.03, 0.03], True).translate([0, 0, 0.015]))
+    holed = to_trimesh(mf.Manifold.cube([0.17, 0.03, 0.03], True).translate([0, 0, 0.015])
+                       - mf.Manifold.cylinder(0.1, 0.005, circular_segments=24, center=True))
+    rig = default_rig(holed.bounds)
+    rendered = SceneRenderer([holed]).render_rig(rig)
+    views = [View(rig[v], rendered[v].depth, rendered[v].gt) for v in rig.views]
+    evidence = DepthEvidence(views, np.array([0.0, 0.0, 1.0, 0.0]), tolerance=0.004)
+    hull = np.asarray(post.convex_hull.vertices)
+    assert contradicted(evidence, holed, hull, np.eye(4), label=1) == 0
+    through = contradicted(evidence, post, hull, np.eye(4), label=1)
+    # the lone post fills the frames: its hole covers over a thousand pixels of the views
+    assert through > 500
+    turned = trimesh.transformations.rotation_matrix(np.pi / 2, [1, 0, 0], [0, 0, 0.015])
+    assert contradicted(evidence, holed, hull, turned, label=1) > through / 2
+
+
+def test_a_few_stray_points_do_not_widen_an_instance_footprint():
+    """A 42 mm leg seen at 2 m carries 1 % of stray points 15 mm off its sides."""
+    from zap.perception.register import FOOTPRINT_TRIM, seen_footprint
+
+    rng = np.random.default_rng(0)
+    leg = rng.uniform([-0.21, -0.021], [0.21, 0.021], size=(5000, 2))
+    stray = rng.uniform([-0.2, -0.036], [0.2, 0.036], size=(50, 2))
+    turn = trimesh.transformations.rotation_matrix(0.3, [0, 0, 1])[:2, :2]
+    points = np.vstack([leg, stray]) @ turn.T + [0.5, 0.2]
+    to_rect, extents = seen_footprint(points, FOOTPRINT_TRIM)
+    assert extents == pytest.approx([0.42, 0.042], abs=0.01)
+    centre = np.linalg.solve(to_rect[:2, :2], -to_rect[:2, 2])  # the rectangle's centre, table frame
+    assert centre == pytest.approx([0.5, 0.2], abs=0.005)
