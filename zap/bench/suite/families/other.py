@@ -11,6 +11,17 @@ from zap.bench.suite.families.common import key, pick, split
 from zap.bench.suite.fasteners import Thread
 
 CLEAR = 0.008  # fraction of the estimated diagonal kept between parts that do not mate
+#: Grasp features, so that a Robotiq 2F-85 (85 mm stroke, fingertips about 19 mm thick
+#: outside each pad) can hold a part that lies flush in a box: a knob on a lid wider than
+#: the stroke, room for the fingers around loose items.
+KNOB_RADIUS, KNOB_HEIGHT = 12.0, 22.0
+FINGER_ROOM = 24.0
+
+
+def grip_knob(x: float, y: float, z: float) -> Solid:
+    """A round knob standing on a face at height ``z``: what the gripper holds a lid by."""
+    return cylinder(KNOB_RADIUS, (x, y, z), KNOB_HEIGHT)
+
 
 
 def storage_box(n: int, rng: np.random.Generator) -> Design:
@@ -30,6 +41,7 @@ def storage_box(n: int, rng: np.random.Generator) -> Design:
     lid += box((inner[0][0], inner[0][1], height - lip), (inner[1][0], inner[1][1], height))
     lid -= box((inner[0][0] + 4, inner[0][1] + 4, height - lip - 1),
                (inner[1][0] - 4, inner[1][1] - 4, height))
+    lid += grip_knob(0.0, 0.0, height + 5.0)
     top = height - lip - clear
     xs = [inner[0][0] + (inner[1][0] - inner[0][0]) * (i + 1) / (dividers + 1)
           for i in range(dividers)]
@@ -51,7 +63,9 @@ def storage_box(n: int, rng: np.random.Generator) -> Design:
         for i in range(count):
             cx = x0 + (i % cols + 0.5) * cw
             cy = inner[0][1] + clear + (i // cols + 0.5) * ch
-            hw, hd = 0.5 * cw - clear, 0.5 * ch - clear
+            hw, hd = 0.5 * cw - FINGER_ROOM, 0.5 * ch - FINGER_ROOM
+            if min(hw, hd) < 6.0:  # too tight a compartment for fingers: a smaller item
+                hw = hd = 6.0
             h = float(rng.uniform(0.4, 1.0)) * (top - floor - clear)
             if rng.random() < 0.5:
                 r = min(hw, hd)
