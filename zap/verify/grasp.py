@@ -42,6 +42,9 @@ MIN_WIDTH = 0.002
 #: to a hull contact (metres) for the pad to bear on it (a thread's depth, a tooth's tip).
 HULL_SEEDS = 150
 TOUCH = 0.0015
+#: Stand-back depths tried after the flush one, as shares of how far the gripper may stand
+#: back with the contacts still on its pads.
+STAND_BACK = (0.5, 1.0)
 
 
 @dataclass(frozen=True)
@@ -139,10 +142,23 @@ def antipodal_grasps(geom: PartGeometry, friction: float, clearance: float,
         if k not in verdicts:
             basis = np.column_stack([closings[k], e1[k], e2[k]])
             local = own @ basis - centres[k] @ basis
-            shifts[k] = _flush_tips(local, float(widths[k]), phis, max(clearance, TOUCH))
-            verdicts[k] = approaches_clear(local[:, 0], local[:, 1], local[:, 2], phis,
-                                           gripper_boxes(float(widths[k])), clearance,
-                                           z_offset=-shifts[k])
+            width = float(widths[k])
+            boxes = gripper_boxes(width)
+            flush = _flush_tips(local, width, phis, max(clearance, TOUCH))
+            # Standing farther back keeps the palm and linkage off material behind the
+            # contacts (a dome held by its rim); the flush depth first, then farther back.
+            deepest = -fingertip_reach(width)
+            tried = [flush] + [np.minimum(flush, f * deepest) for f in STAND_BACK]
+            clear = np.zeros(len(phis), dtype=bool)
+            chosen = flush.copy()
+            for shift in tried:
+                ok = ~clear & approaches_clear(local[:, 0], local[:, 1], local[:, 2], phis,
+                                               boxes, clearance, z_offset=-shift)
+                chosen[ok] = shift[ok]
+                clear |= ok
+                if clear.all():
+                    break
+            shifts[k], verdicts[k] = chosen, clear
         return bool(verdicts[k][approach_index[c]])
 
     size = float(np.ptp(centres, axis=0).max()) or 1.0
