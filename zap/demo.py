@@ -4,8 +4,8 @@ It generates the assembly (seeded, so every run is the same), writes it as an
 assembly folder, and runs ``zap plan`` on it with the embedded defaults — the
 heuristic proposer and the physical twin — then executes the plan on the UR5e cell
 and rehearses it in MuJoCo, and says where to look. The exit code is the plan's
-(found and re-validated); the rehearsal's verdict is printed as it is — robot
-execution does not yet run every verified plan cleanly (docs/cell.md).
+(found and re-validated); the rehearsal's verdict is printed as it is (clean for this
+vehicle, docs/cell.md "Measured"; not every verified plan executes cleanly).
 """
 
 from __future__ import annotations

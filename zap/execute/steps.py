@@ -416,6 +416,7 @@ class MotionPlanner:
             if blocked:
                 reasons.append(f"pose {k + 1}: the plan's grasp is blocked there too ({blocked})")
                 continue
+            tried_here = len(reasons)
             for alt in grasps_from_above(mesh, staged) + candidate_grasps(mesh):
                 self.poses[part] = down
                 self._apply_poses()
@@ -443,8 +444,11 @@ class MotionPlanner:
                 motions.regrasps.append(f"the plan's grasp cannot pick the staged part ({why}); "
                                         f"picked by another grasp and set down in stable pose {k + 1}")
                 return [*segs, *placed, *second[0]]
+            if len(reasons) == tried_here:
+                reasons.append(f"pose {k + 1}: no other grasp both picks the staged part and is "
+                               f"free on the part in this pose")
         self.poses[part] = staged
-        tried = "; ".join(dict.fromkeys(reasons)) or "no other grasp picks the staged part"
+        tried = "; ".join(dict.fromkeys(reasons)) or "no stable pose"
         raise StepFailure(f"{label}: {why}; and no regrasp through a stable pose works ({tried})")
 
     def _grasp_blocked(self, part_pose: np.ndarray, grasp: Grasp) -> str:
