@@ -187,3 +187,18 @@ def test_ik_branches_that_keep_the_arm_clear_come_first(cell):
     model.set_arm(ordered[0])
     mujoco.mj_kinematics(model.model, model.data)
     assert model.data.xpos[model.model.body("arm/forearm_link").id][2] > ARM_CLEARANCE
+
+
+def test_fastenings_are_the_planners_screws_and_interpenetrating_pairs(tmp_path):
+    """A screwed block is fastened to its placed mate (the plate), a block set down is not."""
+    from zap.assembly import contact_graph
+    from zap.execute.plan_input import PlanInput, PlanStep
+    from zap.execute.run import fastenings
+
+    assembly = load_assembly(write_blocks(tmp_path))
+    grasp = candidate_grasps(assembly.part("1").mesh)[0]
+    down = np.array([0.0, 0.0, -1.0])
+    steps = (PlanStep(1, "1", down, None, np.zeros((2, 3)), grasp, ()),
+             PlanStep(2, "2", down, (np.zeros(3), 0.005), np.zeros((2, 3)), grasp, ()))
+    plan = PlanInput(tmp_path / "plan.json", "blocks", "0", np.eye(3), 0.0, steps)
+    assert fastenings(contact_graph(assembly), plan) == {1: [], 2: ["0"]}
