@@ -33,7 +33,7 @@ from zap.verify.sweep import PartGeometry
 #: Contact samples tried per part, approach directions per contact pair, grasps kept per part.
 SEED_CONTACTS = 300
 APPROACHES = 8
-MAX_GRASPS = 96
+MAX_GRASPS = 160  # 96 left a pegboard peg without a grasp clear of its base
 #: Own surface samples the self-collision test uses, at most.
 SELF_POINTS = 4000
 #: Narrowest jaw opening accepted (metres): thinner features are not held reliably.
@@ -42,9 +42,10 @@ MIN_WIDTH = 0.002
 #: to a hull contact (metres) for the pad to bear on it (a thread's depth, a tooth's tip).
 HULL_SEEDS = 150
 TOUCH = 0.0015
-#: Stand-back depths tried after the flush one, as shares of how far the gripper may stand
-#: back with the contacts still on its pads.
-STAND_BACK = (0.5, 1.0)
+#: Grasp depths (m) beside the flush one: how far the gripper stands back along its
+#: approach from the contacts, at most as far as keeps them on its pads (each depth is a
+#: candidate grasp of its own).
+STAND_BACK = (0.0, 0.008, 0.014)
 
 
 @dataclass(frozen=True)
@@ -87,9 +88,12 @@ def antipodal_grasps(geom: PartGeometry, friction: float, clearance: float,
                      seed: int = 0) -> list[Grasp]:
     """Up to :data:`MAX_GRASPS` grasps spread over the part, those nearest the centre of mass first.
 
-    Each contact pair and approach stands back along the approach as far as keeps the
-    fingertips at the front of the held material (:func:`_flush_tips`); the grasp's
-    ``center`` is the gripper's (its TCP, between the pads), not the contacts' midpoint.
+    Each contact pair and approach is a candidate at several depths along the approach:
+    flush (the fingertips at the front of the held material, :func:`_flush_tips`) and
+    standing back by each of :data:`STAND_BACK` as far as the contacts stay on the pads;
+    the grasp's ``center`` is the gripper's (its TCP, between the pads), not the
+    contacts' midpoint.
+
     ``clearance`` shrinks the gripper's boxes for the self-check (pads touch the part).
     """
     samples = geom.samples
@@ -123,15 +127,20 @@ def antipodal_grasps(geom: PartGeometry, friction: float, clearance: float,
     e1 /= np.linalg.norm(e1, axis=1, keepdims=True)
     e2 = np.cross(closings, e1)
     phis = 2 * np.pi * np.arange(APPROACHES) / APPROACHES
-    # Every (contact pair, approach) candidate, nearest the centre of mass first.
-    pair = np.repeat(np.arange(len(keep)), APPROACHES)
-    approach_index = np.tile(np.arange(APPROACHES), len(keep))
+    # Every (contact pair, approach, depth) candidate, nearest the centre of mass first.
+    # Which depth the placed parts leave free (a peg's fingertips above the base it goes
+    # into) is decided by the grasp check, so each depth is a grasp of its own.
+    depths = 1 + len(STAND_BACK)
+    per_pair = APPROACHES * depths
+    pair = np.repeat(np.arange(len(keep)), per_pair)
+    approach_index = np.tile(np.repeat(np.arange(APPROACHES), depths), len(keep))
+    depth_index = np.tile(np.arange(depths), APPROACHES * len(keep))
     phi = phis[approach_index]
     approaches = np.cos(phi)[:, None] * e1[pair] + np.sin(phi)[:, None] * e2[pair]
-    near_com = np.linalg.norm(centres[pair] - centre_of_mass, axis=1)
+    near_com = np.linalg.norm(centres[pair] - centre_of_mass, axis=1) + 1e-6 * depth_index
     order = np.argsort(near_com, kind="stable")
     pair, approaches, near_com = pair[order], approaches[order], near_com[order]
-    approach_index = approach_index[order]
+    approach_index, depth_index = approach_index[order], depth_index[order]
     # The part's own samples for the self-check, thinned like the placed parts' (gripper.py).
     own = samples.points[::max(1, int(np.ceil(len(samples) / SELF_POINTS)))]
 
@@ -139,8 +148,8 @@ def antipodal_grasps(geom: PartGeometry, friction: float, clearance: float,
     shifts: dict[int, np.ndarray] = {}
 
     def holds_clear(c: int) -> bool:
-        """The gripper of candidate ``c`` cuts nothing of the part it holds (all approaches of
-        its contact pair are tested at once, the first time one of them is asked)."""
+        """The gripper of candidate ``c`` cuts nothing of the part it holds (all approaches
+        and depths of its contact pair are tested at once, the first time one is asked)."""
         k = int(pair[c])
         if k not in verdicts:
             basis = np.column_stack([closings[k], e1[k], e2[k]])
@@ -148,27 +157,21 @@ def antipodal_grasps(geom: PartGeometry, friction: float, clearance: float,
             width = float(widths[k])
             boxes = gripper_boxes(width)
             flush = _flush_tips(local, width, phis, max(clearance, TOUCH))
-            # Standing farther back keeps the palm and linkage off material behind the
-            # contacts (a dome held by its rim); the flush depth first, then farther back.
             deepest = -fingertip_reach(width)
-            tried = [flush] + [np.minimum(flush, f * deepest) for f in STAND_BACK]
-            clear = np.zeros(len(phis), dtype=bool)
-            chosen = flush.copy()
-            for shift in tried:
-                ok = ~clear & approaches_clear(local[:, 0], local[:, 1], local[:, 2], phis,
-                                               boxes, clearance, z_offset=-shift)
-                chosen[ok] = shift[ok]
-                clear |= ok
-                if clear.all():
-                    break
-            shifts[k], verdicts[k] = chosen, clear
-        return bool(verdicts[k][approach_index[c]])
+            shifts[k] = np.array([flush] + [np.full(len(phis), max(-back, deepest))
+                                            for back in STAND_BACK])
+            verdicts[k] = np.array([approaches_clear(local[:, 0], local[:, 1], local[:, 2], phis,
+                                                     boxes, clearance, z_offset=-shift)
+                                    for shift in shifts[k]])
+        return bool(verdicts[k][depth_index[c], approach_index[c]])
 
     size = float(np.ptp(centres, axis=0).max()) or 1.0
-    keys = np.hstack([centres[pair] / size, approaches, 0.5 * closings[pair]])
+    keys = np.hstack([centres[pair] / size, approaches, 0.5 * closings[pair],
+                      0.5 * depth_index[:, None] / max(depths - 1, 1)])
     chosen = _spread(keys, MAX_GRASPS, holds_clear)
     found = [(float(near_com[c]),
-              Grasp(centres[pair[c]] + shifts[int(pair[c])][approach_index[c]] * approaches[c],
+              Grasp(centres[pair[c]]
+                    + shifts[int(pair[c])][depth_index[c], approach_index[c]] * approaches[c],
                     closings[pair[c]], approaches[c], float(widths[pair[c]]))) for c in chosen]
     return [g for _, g in sorted(found, key=lambda t: t[0])]
 
