@@ -261,3 +261,15 @@ def test_a_few_stray_points_do_not_widen_an_instance_footprint():
     assert extents == pytest.approx([0.42, 0.042], abs=0.01)
     centre = np.linalg.solve(to_rect[:2, :2], -to_rect[:2, 2])  # the rectangle's centre, table frame
     assert centre == pytest.approx([0.5, 0.2], abs=0.005)
+
+
+def test_points_on_one_line_in_plan_have_a_footprint():
+    """Suite slot 97 (bookcase 9), clean depth: an instance whose points lie on one line in plan
+    (no 2D hull) stopped the whole observation with a QhullError."""
+    from zap.perception.register import footprint_frame
+
+    xy = np.array([[0.1, 0.2], [0.2, 0.3], [0.3, 0.4]])
+    to_rect, extents = footprint_frame(xy)
+    assert extents == pytest.approx([np.hypot(0.2, 0.2), 0.0], abs=1e-9)
+    local = xy @ to_rect[:2, :2].T + to_rect[:2, 2]
+    assert local[:, 1] == pytest.approx(0.0, abs=1e-9) and local[:, 0].mean() == pytest.approx(0.0, abs=1e-9)

@@ -24,7 +24,7 @@ import numpy as np
 import small_gicp
 import trimesh
 from scipy.optimize import linear_sum_assignment
-from scipy.spatial import cKDTree
+from scipy.spatial import QhullError, cKDTree
 
 from zap.perception.depth_check import DepthEvidence, contradicted
 from zap.perception.staging import support_hull
@@ -159,8 +159,22 @@ def shape_groups(meshes: dict[str, trimesh.Trimesh], tolerance: float = 0.02) ->
 
 
 def footprint_frame(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """3x3 planar transform putting the footprint's rectangle on the axes, long side on x."""
-    to_rect, extents = trimesh.bounds.oriented_bounds_2D(xy)
+    """3x3 planar transform putting the footprint's rectangle on the axes, long side on x.
+
+    Points on one line in plan (a wall seen edge-on, the only points of a fragment) have no
+    hull: their rectangle is the segment along their principal axis."""
+    try:
+        to_rect, extents = trimesh.bounds.oriented_bounds_2D(xy)
+    except QhullError:
+        centre = xy.mean(axis=0)
+        axis = np.linalg.eigh(np.cov((xy - centre).T))[1][:, -1] if len(xy) > 1 else np.array([1.0, 0.0])
+        turn = np.array([[axis[0], axis[1]], [-axis[1], axis[0]]])
+        local = (xy - centre) @ turn.T
+        lo, hi = local.min(axis=0), local.max(axis=0)
+        to_rect = np.eye(3)
+        to_rect[:2, :2] = turn
+        to_rect[:2, 2] = -turn @ centre - (lo + hi) / 2
+        extents = hi - lo
     if extents[1] > extents[0]:
         to_rect = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]) @ to_rect
         extents = extents[::-1]
