@@ -33,7 +33,7 @@ from zap.verify.sweep import PartGeometry
 #: Contact samples tried per part, approach directions per contact pair, grasps kept per part.
 SEED_CONTACTS = 300
 APPROACHES = 8
-MAX_GRASPS = 160  # 96 left a pegboard peg without a grasp clear of its base
+MAX_GRASPS = 96
 #: Own surface samples the self-collision test uses, at most.
 SELF_POINTS = 4000
 #: Narrowest jaw opening accepted (metres): thinner features are not held reliably.
@@ -42,10 +42,11 @@ MIN_WIDTH = 0.002
 #: to a hull contact (metres) for the pad to bear on it (a thread's depth, a tooth's tip).
 HULL_SEEDS = 150
 TOUCH = 0.0015
-#: Grasp depths (m) beside the flush one: how far the gripper stands back along its
-#: approach from the contacts, at most as far as keeps them on its pads (each depth is a
-#: candidate grasp of its own).
-STAND_BACK = (0.0, 0.008, 0.014)
+#: Grasp depths per contact pair and approach: standing back as far as the contacts stay
+#: on the pads (the fingertips farthest from whatever lies ahead: a peg held above the base
+#: it goes into), and flush (the fingertips at the front of the held material, the most
+#: pad on the part); each is a candidate grasp of its own.
+DEPTHS = 2
 
 
 @dataclass(frozen=True)
@@ -89,8 +90,8 @@ def antipodal_grasps(geom: PartGeometry, friction: float, clearance: float,
     """Up to :data:`MAX_GRASPS` grasps spread over the part, those nearest the centre of mass first.
 
     Each contact pair and approach is a candidate at several depths along the approach:
-    flush (the fingertips at the front of the held material, :func:`_flush_tips`) and
-    standing back by each of :data:`STAND_BACK` as far as the contacts stay on the pads;
+    standing back as far as the contacts stay on the pads, and flush (the fingertips at
+    the front of the held material, :func:`_flush_tips`);
     the grasp's ``center`` is the gripper's (its TCP, between the pads), not the
     contacts' midpoint.
 
@@ -130,7 +131,7 @@ def antipodal_grasps(geom: PartGeometry, friction: float, clearance: float,
     # Every (contact pair, approach, depth) candidate, nearest the centre of mass first.
     # Which depth the placed parts leave free (a peg's fingertips above the base it goes
     # into) is decided by the grasp check, so each depth is a grasp of its own.
-    depths = 1 + len(STAND_BACK)
+    depths = DEPTHS
     per_pair = APPROACHES * depths
     pair = np.repeat(np.arange(len(keep)), per_pair)
     approach_index = np.tile(np.repeat(np.arange(APPROACHES), depths), len(keep))
@@ -158,8 +159,7 @@ def antipodal_grasps(geom: PartGeometry, friction: float, clearance: float,
             boxes = gripper_boxes(width)
             flush = _flush_tips(local, width, phis, max(clearance, TOUCH))
             deepest = -fingertip_reach(width)
-            shifts[k] = np.array([flush] + [np.full(len(phis), max(-back, deepest))
-                                            for back in STAND_BACK])
+            shifts[k] = np.array([np.full(len(phis), deepest), flush])
             verdicts[k] = np.array([approaches_clear(local[:, 0], local[:, 1], local[:, 2], phis,
                                                      boxes, clearance, z_offset=-shift)
                                     for shift in shifts[k]])
