@@ -28,8 +28,13 @@ def _own_cache(tmp_path_factory, monkeypatch) -> None:
     monkeypatch.setenv("ZAP_CACHE_DIR", str(tmp_path_factory.mktemp("zap-cache")))
 
 def verdicts(assembly: Assembly, cache: Path) -> dict:
-    """Every part against all the others and against each other part alone."""
-    verifier = Verifier(assembly, cache_dir=cache)
+    """Every part against all the others and against each other part alone.
+
+    Every check but the grasp's: grasps are sampled on the surface, so a re-triangulated
+    mesh (the merged shells) gets other candidates, and a part with few clear grasps (a
+    dowel plate between its pins) can flip. The contact, table and stability checks are
+    deterministic in the geometry and must agree."""
+    verifier = Verifier(assembly, VerifierConfig(grasp=False), cache_dir=cache)
     out = {}
     for part in assembly.ids:
         others = [p for p in assembly.ids if p != part]
