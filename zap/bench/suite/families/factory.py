@@ -12,11 +12,12 @@ from zap.bench.suite.csg import box, cylinder, gear, tube, union
 from zap.bench.suite.design import Design
 from zap.bench.suite.families.common import key, pick, split
 from zap.bench.suite.fasteners import Thread, bolt_down, nut
+from zap.verify.gripper import STROKE
 
 THROUGH = {"+z": "hole", "-z": "hole"}
 #: Widest a part may be across where the robot must hold it (mm): the Robotiq 2F-85's
-#: 85 mm stroke, less a margin for the open fingers.
-GRIP_SPAN = 80.0
+#: stroke, less a margin for the open fingers.
+GRIP_SPAN = STROKE * 1e3 - 5.0
 
 
 def shaft_stack(n: int, rng: np.random.Generator) -> Design:
