@@ -19,7 +19,7 @@ import trimesh
 from scipy.spatial import cKDTree
 
 from zap.verify.gripper import (
-    PAD_HALF_WIDTH,
+    FINGER_HALF_WIDTH,
     STROKE,
     Box,
     approaches_clear,
@@ -192,7 +192,7 @@ def _flush_tips(local: np.ndarray, width: float, phis: np.ndarray, touch: float)
     a, b = local[band, 1][None, :], local[band, 2][None, :]
     c, s = np.cos(phis)[:, None], np.sin(phis)[:, None]
     z, y = c * a + s * b, s * a - c * b
-    on_pad = np.abs(y) < PAD_HALF_WIDTH
+    on_pad = np.abs(y) < FINGER_HALF_WIDTH
     front = np.where(on_pad, z, -np.inf).max(axis=1)
     shift = np.clip(front - fingertip_front(width), -fingertip_reach(width), 0.0)
     return np.where(np.isfinite(front), shift, 0.0)

@@ -45,7 +45,6 @@ TIP_THICKNESS = 0.0192  # hull of the inner finger above TIP_SPLIT
 FINGER_BOTTOM = -0.0384
 FINGER_THICKNESS = 0.0312
 FINGER_HALF_WIDTH = 0.011  # the pad, along y (the inner finger is 15 mm wide)
-PAD_HALF_WIDTH = FINGER_HALF_WIDTH
 #: Pad length (m) a fingertip grasp keeps beyond its contacts toward the pad's end.
 PAD_ENGAGE = 0.003
 #: The swinging linkage (outer knuckle, outer finger, inner knuckle) of one side.
