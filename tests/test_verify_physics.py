@@ -204,3 +204,41 @@ def test_a_thin_gear_lying_on_a_plate_is_held_by_its_tooth_tips_from_above(tmp_p
     assert g.approach[2] < -0.7
     tips = g.center + fingertip_front(g.width) * g.approach
     assert tips[2] >= -v.contact_tolerance  # touching the plate is allowed, cutting is not
+
+
+def gripper_overlap_mm3(grasp, solid: mf.Manifold, shrink: float) -> float:
+    """Exact volume (mm^3) the grasp's gripper boxes, shrunk by the touch tolerance ``shrink``
+    (m) as the verifier shrinks them, share with ``solid`` (manifold3d)."""
+    total = 0.0
+    for b in grasp.boxes:
+        lo, hi = b.lo + shrink, b.hi - shrink
+        if np.any(lo >= hi):
+            continue
+        corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
+                            for z in (lo[2], hi[2])])
+        world = (corners @ grasp.frame.T + grasp.center) * 1e3
+        total += (mf.Manifold.hull_points(world.tolist()) ^ solid).volume()
+    return total
+
+
+def test_a_finger_may_not_pass_through_a_rail_between_surface_samples(tmp_path):
+    # A drawer filling its bay under the carcass's 18 mm rail (the suite's chest): on a part
+    # this large the surface samples lie ~20 mm apart, so a sample test alone let a finger
+    # reach into the drawer through the rail; the gripper's edges cannot pass it.
+    bays = [(z, z + 130) for z in (16, 164, 312)]
+    carcass = box([-270, 0, 0], [270, 450, 460])
+    for z0, z1 in bays:
+        carcass -= box([-240, -1, z0], [240, 432, z1])
+    z0, z1 = bays[1]
+    drawer = (box([-240, 0, z0], [240, 432, z1]) - box([-228, 12, z0 + 12], [228, 420, z1 + 1])
+              + box([-242, -12, z0 - 2], [242, 0, z1 + 2]))
+    v = Verifier(assembly("chest", carcass=carcass, drawer=drawer),
+                 VerifierConfig(stability=False), cache_dir=tmp_path)
+    verdict = v.check("drawer", ["carcass"], base="carcass")
+    assert verdict.reason == Reason.NO_GRASP  # nothing holds a drawer that fills its bay
+    candidates = v.physics.grasps("drawer")
+    motions = v.relation.motions("drawer")
+    k = next(i for i, m in enumerate(motions) if np.allclose(m.r, [0, -1, 0]))
+    for n, grasp in enumerate(candidates):  # every grasp the check let through is truly clear
+        if not v.physics._grip_blocked("drawer", "carcass", k, n):
+            assert gripper_overlap_mm3(grasp, carcass, v.contact_tolerance) < 1.0

@@ -31,6 +31,8 @@ if TYPE_CHECKING:
 FASTEN_SHARE = 0.1
 #: Placed parts' surface samples used for the gripper test, at most, per part.
 GRIP_POINTS = 4000
+#: Corner pairs (indices into :meth:`Box.corners`) that are a box's twelve edges.
+BOX_EDGES = [(a, b) for a in range(8) for b in range(a + 1, 8) if bin(a ^ b).count("1") == 1]
 #: Poses per screw turn at which the gripper is tested along a screw path.
 SCREW_POSES_PER_TURN = 16
 
@@ -162,8 +164,41 @@ class Physics:
         points = self._points(other)
         near = np.all((points >= swept.min(axis=0) - shrink)
                       & (points <= swept.max(axis=0) + shrink), axis=1)
-        return bool(near.any()) and self._sweep_hits(grasp, grasp.boxes, motion, travel,
-                                                     points[near], shrink)
+        if near.any() and self._sweep_hits(grasp, grasp.boxes, motion, travel, points[near],
+                                           shrink):
+            return True
+        return self._edges_cross(grasp, motion, travel, fixed, shrink)
+
+    def _edges_cross(self, grasp: Grasp, motion: Motion, travel: float, fixed,
+                     shrink: float) -> bool:
+        """Do the gripper boxes' edges cross ``fixed``'s surface anywhere on the path?
+
+        The sample test above misses material thinner than the sample spacing passing
+        through a box (an 18 mm rail through a finger, with samples 20 mm apart on a large
+        carcass); such material must cross a box edge, at a pose on the path or along a
+        corner's trajectory between poses. One Embree query answers all the edges.
+        """
+        poses = self._path_samples(motion, travel)
+        starts, ends = [], []
+        for box in grasp.boxes:
+            lo, hi = box.lo + shrink, box.hi - shrink
+            if np.any(lo >= hi):
+                continue
+            corners = Box(lo, hi).corners() @ grasp.frame.T + grasp.center
+            moved = motion.positions(corners, poses)  # (poses, 8, 3)
+            for a, b in BOX_EDGES:
+                starts.append(moved[:, a])
+                ends.append(moved[:, b])
+            starts.append(moved[:-1].reshape(-1, 3))  # each corner from pose to pose
+            ends.append(moved[1:].reshape(-1, 3))
+        if not starts:
+            return False
+        origins, targets = np.vstack(starts), np.vstack(ends)
+        delta = targets - origins
+        lengths = np.linalg.norm(delta, axis=1)
+        keep = lengths > 0
+        dirs = delta[keep] / lengths[keep, None]
+        return bool(fixed.scene.any_hit(origins[keep], dirs, lengths[keep]).any())
 
     def _swept_corners(self, motion: Motion, corners: np.ndarray, travel: float) -> np.ndarray:
         return motion.positions(corners, self._path_samples(motion, travel)).reshape(-1, 3)
