@@ -15,6 +15,10 @@ from zap.bench.suite.design import Design
 from zap.bench.suite.families.common import key, pick
 
 CLEAR = 0.008  # fraction of the estimated diagonal kept between parts that do not mate
+#: A drawer's pull along the top of its front (mm): proud enough of the front for a 2F-85's
+#: fingertips (19 mm past the pad) to stay off it, thin enough to close on; it runs the
+#: drawer's width less ``PULL_INSET`` at each end, so grasp sampling finds it on a large part.
+PULL_DEPTH, PULL_THICKNESS, PULL_INSET = 30.0, 12.0, 20.0
 
 
 def _dowels(d: Design, solids: list[Solid], a: int, b: int, name: str = "dowel") -> None:
@@ -250,7 +254,12 @@ def chest(n: int, rng: np.random.Generator) -> Design:
         pegs = [cylinder(4.0, (x, -wall + 6.0, zk), -16.0, axis="y") for x in xk]
         knob_solids = [cylinder(12.0, (x, -wall - 10.0, zk), -18.0, axis="y") + pg
                        for x, pg in zip(xk, pegs, strict=True)]
-        drawer = (outer - hollow + front) - union(pegs)
+        # A pull along the front's top edge: a drawer fills its bay, so the only place a
+        # gripper can hold it is something proud of the front (knobs come later).
+        top = hi[2] + overlay
+        pull = box((lo[0] + PULL_INSET, -wall - PULL_DEPTH, top - PULL_THICKNESS),
+                   (hi[0] - PULL_INSET, -wall, top))
+        drawer = (outer - hollow + front + pull) - union(pegs)
         drawer_parts.append((drawer, knob_solids, key("drawer", k)))
     dowels = []
     top = None

@@ -10,10 +10,13 @@ from zap.bench.suite.families.common import key, pick, split
 
 PITCH, BRICK_H, STUD_R, STUD_H = 8.0, 9.6, 2.4, 1.8
 STUD_SEGMENTS = 16
+#: Radial interference of a stud in its cavity (mm): stud bricks hold by clutch, a press
+#: fit the twin counts as fastened (an overhanging brick stays put, as a real one does).
+CLUTCH = 0.08
 
 
-def _studs(x0: int, x1: int, y0: int, y1: int, z: float) -> list[Solid]:
-    return [cylinder(STUD_R, ((i + 0.5) * PITCH, (j + 0.5) * PITCH, z), STUD_H,
+def _studs(x0: int, x1: int, y0: int, y1: int, z: float, shrink: float = 0.0) -> list[Solid]:
+    return [cylinder(STUD_R - shrink, ((i + 0.5) * PITCH, (j + 0.5) * PITCH, z), STUD_H,
                      segments=STUD_SEGMENTS) for i in range(x0, x1) for j in range(y0, y1)]
 
 
@@ -26,9 +29,10 @@ def _brick_rows(count: int, rng: np.random.Generator) -> list[tuple[int, int, in
     bricks: list[tuple[int, int, int, int, int]] = []
     layer = 0
     while len(bricks) < count:
-        lo, hi = (layer, width - layer) if style == "steps" else (0, width)
-        if hi - lo < 2:
-            lo, hi = 0, width
+        # Steps narrow by a stud a side per layer down to two studs, then rise as a tower:
+        # every layer lies on the one below (bricks touching only side by side do not hold).
+        inset = min(layer, (width - 2) // 2) if style == "steps" else 0
+        lo, hi = inset, width - inset
         x = lo + (layer % 2)
         if x > lo:
             bricks.append((layer, lo, x + 1, 0, depth))
@@ -60,7 +64,7 @@ def brick_build(n: int, rng: np.random.Generator) -> Design:
         z = layer * BRICK_H
         body = box((x0 * PITCH, y0 * PITCH, z), (x1 * PITCH, y1 * PITCH, z + BRICK_H))
         body += union(_studs(x0, x1, y0, y1, z + BRICK_H))
-        body -= union(_studs(x0, x1, y0, y1, z))
+        body -= union(_studs(x0, x1, y0, y1, z, shrink=CLUTCH))
         ids.append(d.add(body, f"brick {x1 - x0}x{y1 - y0}", "brick",
                          {"+z": "stud", "-z": "socket"}, key("brick", x1 - x0, y1 - y0)))
         if layer == 0:
