@@ -10,6 +10,9 @@ from zap.bench.suite.families.common import key, pick, split
 
 PITCH, BRICK_H, STUD_R, STUD_H = 8.0, 9.6, 2.4, 1.8
 STUD_SEGMENTS = 16
+#: How far (mm) an axle runs past its wheel or cap and a cabin peg stands proud of the
+#: chassis: room for a 2F-85's 22 mm wide fingers to hold them while they go in.
+AXLE_GRIP, PEG_GRIP = 12.0, 24.0
 #: Radial interference of a stud in its cavity (mm): stud bricks hold by clutch, a press
 #: fit the twin counts as fastened (an overhanging brick stays put, as a real one does).
 CLUTCH = 0.08
@@ -108,14 +111,15 @@ def toy_vehicle(n: int, rng: np.random.Generator) -> Design:
         ax_x = [x0 + rw + 8.0 + (length - 2 * rw - 16.0) * i / max(axles - 1, 1)
                 for i in range(axles)] if axles > 1 else [x0 + length / 2]
         caps_here = [c * axles + i < capped for i in range(axles)]
-        halves = [width / 2 + gw + ww + (cap_len - 2.0 if cp else 2.0) for cp in caps_here]
+        halves = [width / 2 + gw + ww + (cap_len - 2.0 if cp else 2.0) + AXLE_GRIP
+                  for cp in caps_here]
         axle_solids = [cylinder(ra, (x, -hf, za), 2 * hf, axis="y")
                        for x, hf in zip(ax_x, halves, strict=True)]
         chassis -= union(axle_solids)
         pegs, cab = [], None
         if pegs_n and c == 0:
             cx0, cx1 = x0 + 0.15 * length, x0 + 0.6 * length
-            pegs = [cylinder(4.0, (x, 0.0, zc + height - 8.0), 16.0)
+            pegs = [cylinder(4.0, (x, 0.0, zc + height - 8.0), 8.0 + PEG_GRIP)
                     for x in [(cx0 + 15.0, cx1 - 15.0), ((cx0 + cx1) / 2,)][2 - pegs_n]]
             cab = box((cx0, -width / 2 + 6, zc + height), (cx1, width / 2 - 6, zc + height + 34))
             chassis -= union(pegs)
@@ -151,7 +155,7 @@ def toy_vehicle(n: int, rng: np.random.Generator) -> Design:
                     yc = y_in + side * ww
                     cap = cylinder(6.0, (x, yc, za), side * cap_len, axis="y") - axle
                     cp = d.add(cap, "axle cap", "fastener",
-                               {"-y" if side > 0 else "+y": "blind_hole"}, "cap")
+                               {"+y": "hole", "-y": "hole"}, "cap")
                     d.mate(cp, ax)
                     d.mate(cp, wh)
         if cab is not None:
