@@ -242,3 +242,22 @@ def test_a_finger_may_not_pass_through_a_rail_between_surface_samples(tmp_path):
     for n, grasp in enumerate(candidates):  # every grasp the check let through is truly clear
         if not v.physics._grip_blocked("drawer", "carcass", k, n):
             assert gripper_overlap_mm3(grasp, carcass, v.contact_tolerance) < 1.0
+
+
+def test_grasps_are_cached_on_disk_and_reload_to_the_same_verdicts(tmp_path):
+    plate = box([-60, -60, -10], [60, 60, 0])
+    wall = box([-20, -20, 0], [20, 20, 20]) - box([-5, -5, 10], [5, 5, 21])
+    loose = box([35, -5, 0], [45, 5, 10])
+    asm = assembly("pocket", plate=plate, wall=wall, loose=loose)
+    first = Verifier(asm, VerifierConfig(), cache_dir=tmp_path)
+    verdict = first.check("loose", ["plate", "wall"], base="plate")
+    assert first.save() and first.physics.grasp_file.exists()
+    again = Verifier(asm, VerifierConfig(), cache_dir=tmp_path)
+    assert [g.to_row() for g in again.physics.grasps("loose")] == \
+        [g.to_row() for g in first.physics.grasps("loose")]
+    assert not again.physics._new_grasps  # read, not sampled again
+    reloaded = again.check("loose", ["plate", "wall"], base="plate")
+    assert reloaded.grasp.to_row() == verdict.grasp.to_row()
+    other = Verifier(asm, VerifierConfig(friction=0.3), cache_dir=tmp_path)
+    other.physics.grasps("loose")
+    assert other.physics._new_grasps  # another friction cone: not the cached grasps

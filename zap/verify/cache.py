@@ -1,4 +1,4 @@
-"""On-disk cache of the blocking relation, keyed by mesh contents and verifier settings.
+"""On-disk cache of the blocking relation and the grasps, keyed by mesh contents and settings.
 
 A benchmark rerun (or a second process of a pool) loads the relation instead of
 sweeping again. Files are written atomically so that parallel workers never read
@@ -17,8 +17,9 @@ from zap.assembly.repaircache import default_cache_dir  # the one cache folder o
 
 __all__ = ["FORMAT", "cache_path", "default_cache_dir", "load", "save"]
 
-#: Bump when the sweep or search changes, so relations computed by older code are not reused.
-FORMAT = 3
+#: Bump when the sweep, search or grasp sampling changes, so that what older code computed
+#: is not reused.
+FORMAT = 4
 
 
 def cache_path(folder: Path, digest: str, config_key: str) -> Path:

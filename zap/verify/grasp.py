@@ -78,6 +78,15 @@ class Grasp:
         """Assembly-frame points in this grasp's gripper frame."""
         return (np.asarray(points) - self.center) @ self.frame
 
+    def to_row(self) -> list[float]:
+        """Full precision (the disk cache: a reloaded grasp gives the very same verdicts)."""
+        return [float(c) for c in (*self.center, *self.closing_axis, *self.approach, self.width)]
+
+    @classmethod
+    def from_row(cls, row: list[float]) -> Grasp:
+        values = np.asarray(row, dtype=float)
+        return cls(values[0:3], values[3:6], values[6:9], float(values[9]))
+
     def to_json(self) -> dict:
         return {"center": [round(float(c), 6) for c in self.center],
                 "closing_axis": [round(float(c), 6) for c in self.closing_axis],

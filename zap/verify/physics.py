@@ -17,6 +17,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from zap.ids import natural_key
+from zap.verify import cache
 from zap.verify.cell import Orientation, Table
 from zap.verify.grasp import Grasp, antipodal_grasps
 from zap.verify.gripper import Box, any_point_in_boxes, swept_hits
@@ -46,6 +47,9 @@ class Physics:
         self._bodies: dict[str, Body] = {}
         self._patches: dict[frozenset[str], list[ContactPatch]] = {}
         self._grasps: dict[str, list[Grasp]] = {}
+        self.grasp_file = verifier.cache_file.with_name(verifier.cache_file.stem + "-grasps.json")
+        self._disk_grasps: dict[str, list[list[float]]] | None = None
+        self._new_grasps = False
         self._grasp_orders: dict[tuple[str, str | None], list[int]] = {}
         self._grip_points: dict[str, np.ndarray] = {}
         self._grip_mask: dict[tuple[str, str, int], tuple[int, int]] = {}
@@ -116,10 +120,36 @@ class Physics:
     # ----- grasps ---------------------------------------------------------------------
 
     def grasps(self, part: str) -> list[Grasp]:
+        """The part's grasps: from the disk cache when a run before computed them (the
+        precompute is most of a physical plan's cost), else computed (seeded, so the same)."""
         if part not in self._grasps:
-            self._grasps[part] = antipodal_grasps(self.v.parts.geometry(part), self.config.friction,
-                                                  self.v.contact_tolerance, self.config.seed)
+            stored = self._stored_grasps().get(part)
+            if stored is not None:
+                self._grasps[part] = [Grasp.from_row(row) for row in stored]
+            else:
+                self._grasps[part] = antipodal_grasps(self.v.parts.geometry(part),
+                                                      self.config.friction,
+                                                      self.v.contact_tolerance, self.config.seed)
+                self._new_grasps = True
         return self._grasps[part]
+
+    def _stored_grasps(self) -> dict[str, list[list[float]]]:
+        if self._disk_grasps is None:
+            data = cache.load(self.grasp_file, self.v.digest, self.config.cache_key())
+            rows = data.get("grasps") if data else None
+            self._disk_grasps = rows if isinstance(rows, dict) else {}
+        return self._disk_grasps
+
+    def save(self) -> bool:
+        """Write the grasps computed in this run beside the relation's cache file."""
+        if not self._new_grasps:
+            return False
+        rows = {**self._stored_grasps(),
+                **{p: [g.to_row() for g in gs] for p, gs in self._grasps.items()}}
+        cache.save(self.grasp_file, {"digest": self.v.digest, "config": self.config.cache_key(),
+                                     "grasps": rows})
+        self._disk_grasps, self._new_grasps = rows, False
+        return True
 
     def _points(self, part: str) -> np.ndarray:
         if part not in self._grip_points:

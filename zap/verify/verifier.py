@@ -160,7 +160,8 @@ class Verifier:
 
     def save(self) -> bool:
         """Write what was computed to the disk cache (once per run); False when nothing new."""
-        return self.relation.save()
+        relation = self.relation.save()
+        return self.physics.save() or relation
 
     def motions(self, part_id: str) -> list[Motion]:
         """Candidate removal motions of a part (translations, then screws found for it)."""
