@@ -20,8 +20,9 @@ plan passes through (prefixes of an assembly order): a stability check per set
 where each new set differs from the last by one part; and with no group known), a
 grasp check after the per-part grasp precompute
 (median; first with the pairwise gripper masks cold, then warm), and a whole
-plan of the tower with the physics on against the same plan geometry-only
-(both cold: relation, contact graph and physics all computed in the run).
+plan of the tower with the physics on against the same plan geometry-only, both
+cold (relation, contact graph and physics all computed in the run), then both warm
+(a second run on the disk cache the first wrote: relation, and the grasps).
 Prints tables; nothing is asserted.
 """
 
@@ -227,15 +228,19 @@ def physics_figures(asm: Assembly, order: list[str]) -> dict:
 
 
 def plan_times(asm: Assembly) -> dict:
-    """Wall time of one planning run, geometry-only and physical, both from a cold verifier."""
+    """Wall time of one planning run, geometry-only and physical: first from a cold verifier,
+    then again from the disk cache that run wrote (relation, and for physics the grasps),
+    as a second planner or a rerun on the same assembly starts."""
     out = {}
     for name, config in (("geometry", VerifierConfig().geometry_only()), ("physics", VerifierConfig())):
         with tempfile.TemporaryDirectory() as folder:
-            t, cpu = time.perf_counter(), time.process_time()
-            r = plan(blind_dossiers(asm), Verifier(asm, config, cache_dir=folder), base="0",
-                     budget=PlanBudget(verifier_calls=2000))
-            out[name] = (time.perf_counter() - t, time.process_time() - cpu, r.success,
-                         r.stats["verifier_calls"], (r.orientation or {}).get("up"))
+            for start in ("cold", "warm"):
+                t, cpu = time.perf_counter(), time.process_time()
+                v = Verifier(asm, config, cache_dir=folder)
+                r = plan(blind_dossiers(asm), v, base="0", budget=PlanBudget(verifier_calls=2000))
+                out[name, start] = (time.perf_counter() - t, time.process_time() - cpu, r.success,
+                                    r.stats["verifier_calls"], (r.orientation or {}).get("up"))
+                v.save()
     return out
 
 
@@ -258,16 +263,18 @@ def physics_table(cases: list[Assembly], orders: dict[str, list[str]]) -> None:
                       "{:.2f} / {:.2f}".format(*r["warm"]))
         console.print(f"physics measured {asm.name}")
     console.print(table)
-    plans = Table(title="one plan (blind proposer), cold verifier: physics vs geometry-only")
-    for col in ("assembly", "geometry-only s wall / CPU", "physics s wall / CPU", "ratio (CPU)",
-                "calls geo/phys", "up"):
+    plans = Table(title="one plan (blind proposer): physics vs geometry-only, from a cold "
+                        "verifier and again from the disk cache the first run wrote")
+    for col in ("assembly", "start", "geometry-only s wall / CPU", "physics s wall / CPU",
+                "ratio (CPU)", "calls geo/phys", "up"):
         plans.add_column(col, justify="right")
     for asm in [c for c in cases if c.root is None]:
         r = plan_times(asm)
-        (g, gcpu, gs, gc, _), (p, pcpu, ps, pc, up) = r["geometry"], r["physics"]
-        plans.add_row(asm.name, f"{g:.1f} / {gcpu:.1f}{'' if gs else ' (failed)'}",
-                      f"{p:.1f} / {pcpu:.1f}{'' if ps else ' (failed)'}", f"{pcpu / gcpu:.2f}x",
-                      f"{gc}/{pc}", str(up))
+        for start in ("cold", "warm"):
+            (g, gcpu, gs, gc, _), (p, pcpu, ps, pc, up) = r["geometry", start], r["physics", start]
+            plans.add_row(asm.name, start, f"{g:.2f} / {gcpu:.2f}{'' if gs else ' (failed)'}",
+                          f"{p:.2f} / {pcpu:.2f}{'' if ps else ' (failed)'}",
+                          f"{pcpu / gcpu:.2f}x", f"{gc}/{pc}", str(up))
         console.print(f"plans timed {asm.name}")
     console.print(plans)
 

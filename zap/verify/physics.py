@@ -33,7 +33,8 @@ FASTEN_SHARE = 0.1
 #: Placed parts' surface samples used for the gripper test, at most, per part.
 GRIP_POINTS = 4000
 #: Corner pairs (indices into :meth:`Box.corners`) that are a box's twelve edges.
-BOX_EDGES = [(a, b) for a in range(8) for b in range(a + 1, 8) if bin(a ^ b).count("1") == 1]
+EDGE_FROM, EDGE_TO = np.array([(a, b) for a in range(8) for b in range(a + 1, 8)
+                               if bin(a ^ b).count("1") == 1]).T
 #: Poses per screw turn at which the gripper is tested along a screw path.
 SCREW_POSES_PER_TURN = 16
 
@@ -53,6 +54,7 @@ class Physics:
         self._grasp_orders: dict[tuple[str, str | None], list[int]] = {}
         self._grip_points: dict[str, np.ndarray] = {}
         self._grip_mask: dict[tuple[str, str, int], tuple[int, int]] = {}
+        self._corner_cache: dict[tuple[str, int], np.ndarray] = {}  # shrink: the touch tolerance
         self._envelopes: dict[tuple[str, int], np.ndarray] = {}
         self._hulls: dict[str, np.ndarray] = {}
         self._table_motion: dict[tuple[str, str, str, int], bool] = {}
@@ -197,9 +199,9 @@ class Physics:
         if near.any() and self._sweep_hits(grasp, grasp.boxes, motion, travel, points[near],
                                            shrink):
             return True
-        return self._edges_cross(grasp, motion, travel, fixed, shrink)
+        return self._edges_cross(part, n, motion, travel, fixed, shrink)
 
-    def _edges_cross(self, grasp: Grasp, motion: Motion, travel: float, fixed,
+    def _edges_cross(self, part: str, n: int, motion: Motion, travel: float, fixed,
                      shrink: float) -> bool:
         """Do the gripper boxes' edges cross ``fixed``'s surface anywhere on the path?
 
@@ -208,27 +210,30 @@ class Physics:
         carcass); such material must cross a box edge, at a pose on the path or along a
         corner's trajectory between poses. One Embree query answers all the edges.
         """
-        poses = self._path_samples(motion, travel)
-        starts, ends = [], []
-        for box in grasp.boxes:
-            lo, hi = box.lo + shrink, box.hi - shrink
-            if np.any(lo >= hi):
-                continue
-            corners = Box(lo, hi).corners() @ grasp.frame.T + grasp.center
-            moved = motion.positions(corners, poses)  # (poses, 8, 3)
-            for a, b in BOX_EDGES:
-                starts.append(moved[:, a])
-                ends.append(moved[:, b])
-            starts.append(moved[:-1].reshape(-1, 3))  # each corner from pose to pose
-            ends.append(moved[1:].reshape(-1, 3))
-        if not starts:
+        corners = self._shrunk_corners(part, n, shrink)  # (boxes, 8, 3)
+        if len(corners) == 0:
             return False
-        origins, targets = np.vstack(starts), np.vstack(ends)
+        poses = self._path_samples(motion, travel)
+        moved = motion.positions(corners.reshape(-1, 3), poses).reshape(len(poses), -1, 8, 3)
+        origins = np.concatenate([moved[:, :, EDGE_FROM].reshape(-1, 3),
+                                  moved[:-1].reshape(-1, 3)])  # edges; corners pose to pose
+        targets = np.concatenate([moved[:, :, EDGE_TO].reshape(-1, 3), moved[1:].reshape(-1, 3)])
         delta = targets - origins
         lengths = np.linalg.norm(delta, axis=1)
         keep = lengths > 0
         dirs = delta[keep] / lengths[keep, None]
         return bool(fixed.scene.any_hit(origins[keep], dirs, lengths[keep]).any())
+
+    def _shrunk_corners(self, part: str, n: int, shrink: float) -> np.ndarray:
+        """Corners (boxes, 8, 3) of grasp ``n``'s boxes shrunk by ``shrink``, assembly frame."""
+        key = (part, n)
+        if key not in self._corner_cache:
+            grasp = self.grasps(part)[n]
+            boxes = [Box(b.lo + shrink, b.hi - shrink) for b in grasp.boxes
+                     if np.all(b.lo + shrink < b.hi - shrink)]
+            local = np.array([b.corners() for b in boxes]).reshape(-1, 3)
+            self._corner_cache[key] = (local @ grasp.frame.T + grasp.center).reshape(-1, 8, 3)
+        return self._corner_cache[key]
 
     def _swept_corners(self, motion: Motion, corners: np.ndarray, travel: float) -> np.ndarray:
         return motion.positions(corners, self._path_samples(motion, travel)).reshape(-1, 3)
