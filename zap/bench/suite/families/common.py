@@ -1,10 +1,27 @@
-"""Helpers shared by the family modules: picking a layout that has exactly ``n`` parts."""
+"""Helpers shared by the family modules: picking a layout that has exactly ``n`` parts, and
+the grasp features that let a Robotiq 2F-85 hold a part lying flush among others."""
 
 from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 
 import numpy as np
+
+from zap.bench.suite.csg import Solid, cylinder
+from zap.verify.gripper import TIP_THICKNESS
+
+#: Grasp features, so that a Robotiq 2F-85 (85 mm stroke, fingertips about 19 mm thick
+#: outside each pad) can hold a part that lies flush in a box: a knob on a lid wider than
+#: the stroke, room for the fingers around loose items.
+KNOB_RADIUS, KNOB_HEIGHT = 12.0, 22.0
+FINGER_ROOM = round(TIP_THICKNESS * 1e3 + 5.0)  # a fingertip's thickness and a margin (mm)
+
+
+def grip_knob(x: float, y: float, z: float, radius: float = KNOB_RADIUS,
+              height: float = KNOB_HEIGHT) -> Solid:
+    """A round knob standing on a face at height ``z``: what the gripper holds a part by
+    (fingers need :data:`FINGER_ROOM` beside it, at its height, along the closing axis)."""
+    return cylinder(radius, (x, y, z), height)
 
 
 def pick(rng: np.random.Generator, options: Iterable[tuple], family: str, n: int) -> tuple:

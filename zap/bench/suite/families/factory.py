@@ -10,9 +10,16 @@ import numpy as np
 
 from zap.bench.suite.csg import box, cylinder, gear, tube, union
 from zap.bench.suite.design import Design
-from zap.bench.suite.families.common import key, pick, split
+from zap.bench.suite.families.common import (
+    FINGER_ROOM,
+    KNOB_RADIUS,
+    grip_knob,
+    key,
+    pick,
+    split,
+)
 from zap.bench.suite.fasteners import Thread, bolt_down, nut
-from zap.verify.gripper import STROKE
+from zap.verify.gripper import FINGER_HALF_WIDTH, STROKE
 
 THROUGH = {"+z": "hole", "-z": "hole"}
 #: Widest a part may be across where the robot must hold it (mm): the Robotiq 2F-85's
@@ -147,13 +154,50 @@ def bolted_flange(n: int, rng: np.random.Generator) -> Design:
     return d
 
 
+def _ring(hx: float, hy: float, pitch: float) -> list[tuple[float, float]]:
+    """Spots on the rectangle of half sides ``hx``, ``hy`` (corners included), in order round
+    it, evenly spaced along each side and no closer than ``pitch``."""
+    a, b = int(2 * hx // pitch), int(2 * hy // pitch)
+    xs = [-hx + 2 * hx * i / a for i in range(a)]
+    ys = [-hy + 2 * hy * i / b for i in range(b)]
+    return ([(x, -hy) for x in xs] + [(hx, y) for y in ys] + [(-x, hy) for x in xs]
+            + [(-hx, -y) for y in ys])
+
+
 def housing_cover(n: int, rng: np.random.Generator) -> Design:
-    """A pocketed housing holding cartridges in floor sockets, a cover, pins and cap screws."""
-    options = [(s, p, n - 2 - s - p) for s in range(1, 5) for p in (0, 2)
-               if s + p <= 8 and 0 <= n - 2 - s - p <= 12 and (s >= 2 or n <= 4)]
+    """A pocketed housing holding cartridges in floor sockets, a knobbed cover on dowel pins,
+    and cap screws round the rim.
+
+    Built for a 2F-85: each cartridge stands :data:`FINGER_ROOM` clear of its neighbours
+    and of the pocket's walls (fingers fit beside it, closing along either axis), the
+    cover is held by a knob, and the cap screws keep their heads and the knob out of the
+    circle the fingertips sweep as a screw is turned in. Large sizes come from more
+    screws round a longer rim, not from packing cartridges tighter.
+    """
+    options = [(s, p, c) for s in range(1, 15) for p in (0, 2) for c in range(0, 7)
+               if 2 + s + p + c == n and (s >= 2 or n <= 4)]
     screws, pins, contents = pick(rng, options, "housing_cover", n)
-    length, width = float(rng.uniform(90.0, 140.0)), float(rng.uniform(70.0, 100.0))
-    height, wall, floor, tc = float(rng.uniform(40.0, 55.0)), 10.0, 8.0, 6.0
+    wall, floor, tc, rs = 10.0, 8.0, 6.0, 2.8
+    head = 1.8 * rs  # the cap screw's head radius (bolt_down)
+    # How far the fingertips reach from a screw's axis (corner of the pad's box) as it turns.
+    reach = float(np.hypot(head + FINGER_ROOM, FINGER_HALF_WIDTH * 1e3))
+    pitch = head + reach
+    rc = float(rng.uniform(8.0, 11.0))
+    rows = 1 if contents <= 3 else 2
+    cols = -(-contents // rows)
+    step = 2 * rc + FINGER_ROOM  # cartridge to cartridge: a fingertip fits between
+    half_pocket = [(k - 1) / 2 * step + rc + FINGER_ROOM + 1.0 for k in (max(cols, 1), rows)]
+    length = max(float(rng.uniform(90.0, 140.0)), 2 * (half_pocket[0] + wall))
+    width = max(float(rng.uniform(70.0, 100.0)), 2 * (half_pocket[1] + wall))
+    hy = width / 2 - wall / 2
+
+    def ring() -> list[tuple[float, float]]:
+        return [sp for sp in _ring(length / 2 - wall / 2, hy, pitch)
+                if np.hypot(*sp) >= KNOB_RADIUS + reach + 1.0]
+
+    while len(ring()) < screws + pins:  # a longer housing takes more screws
+        length += pitch
+    height = float(rng.uniform(40.0, 55.0))
     d = Design("housing_cover", "factory",
                f"close a housing: place {contents} cartridge(s) in the pocket, locate the cover"
                + (" on dowel pins" if pins else "") + f" and fix it with {screws} cap screw(s)")
@@ -161,29 +205,26 @@ def housing_cover(n: int, rng: np.random.Generator) -> Design:
     housing -= box((-length / 2 + wall, -width / 2 + wall, floor),
                    (length / 2 - wall, width / 2 - wall, height + 1))
     cover = box((-length / 2, -width / 2, height), (length / 2, width / 2, height + tc))
-    hx, hy = length / 2 - wall / 2, width / 2 - wall / 2
-    spots = [(hx, hy), (-hx, -hy), (-hx, hy), (hx, -hy), (0, hy), (0, -hy), (hx, 0), (-hx, 0)]
-    rs = 2.8
+    cover += grip_knob(0.0, 0.0, height + tc)
+    spots = ring()
+    chosen = [spots[int(i * len(spots) / (screws + pins))] for i in range(screws + pins)]
+    pin_spots = chosen[:: max(1, (screws + pins) // 2)][:pins]  # two spots across the ring
     fixings = []
-    for x, y in spots[:screws]:
+    for x, y in (sp for sp in chosen if sp not in pin_spots):
         solid, th = bolt_down(x, y, height + tc, rs, tc, 6.0, hex_head=False)
         housing -= th.solid()
         cover -= cylinder(rs, (x, y, height - 1), tc + 2)
         fixings.append(("cap screw", "fastener", solid, {"-z": "thread", "+z": "flat"}, "screw"))
-    for x, y in spots[8 - pins:]:
+    for x, y in pin_spots:
         pin = cylinder(2.5, (x, y, height - 6.0), 10.0)
         housing -= pin
         cover -= pin
         fixings.append(("dowel pin", "pin", pin, {"+z": "peg", "-z": "peg"}, "pin"))
-    cols = max(1, int(np.ceil(np.sqrt(contents * (length / width))))) if contents else 1
-    rows = int(np.ceil(contents / cols)) if contents else 1
-    cell = min((length - 2 * wall) / cols, (width - 2 * wall) / rows)
-    rc = 0.5 * cell - 3.0
     hc = height - floor - 4.0
     items = []
     for i in range(contents):
-        cx = -length / 2 + wall + (i % cols + 0.5) * (length - 2 * wall) / cols
-        cy = -width / 2 + wall + (i // cols + 0.5) * (width - 2 * wall) / rows
+        cx = (i % cols - (cols - 1) / 2) * step
+        cy = (i // cols - (rows - 1) / 2) * step
         cart = cylinder(rc, (cx, cy, floor - 3.0), hc + 3.0)
         housing -= cart
         items.append(cart)
@@ -195,7 +236,7 @@ def housing_cover(n: int, rng: np.random.Generator) -> Design:
         d.mate(f, hs)
         d.mate(f, cv)
     for cart in items:
-        c = d.add(cart, "cartridge", "body", {"-z": "peg", "+z": "flat"}, "cartridge")
+        c = d.add(cart, "cartridge", "body", {"-z": "peg", "+z": "flat"}, key("cartridge", rc))
         d.mate(c, hs)
     return d
 

@@ -7,22 +7,10 @@ import numpy as np
 
 from zap.bench.suite.csg import SEGMENTS, Solid, box, cylinder, tube, union
 from zap.bench.suite.design import Design
-from zap.bench.suite.families.common import key, pick, split
+from zap.bench.suite.families.common import FINGER_ROOM, grip_knob, key, pick, split
 from zap.bench.suite.fasteners import Thread
-from zap.verify.gripper import TIP_THICKNESS
 
 CLEAR = 0.008  # fraction of the estimated diagonal kept between parts that do not mate
-#: Grasp features, so that a Robotiq 2F-85 (85 mm stroke, fingertips about 19 mm thick
-#: outside each pad) can hold a part that lies flush in a box: a knob on a lid wider than
-#: the stroke, room for the fingers around loose items.
-KNOB_RADIUS, KNOB_HEIGHT = 12.0, 22.0
-FINGER_ROOM = round(TIP_THICKNESS * 1e3 + 5.0)  # a fingertip's thickness and a margin (mm)
-
-
-def grip_knob(x: float, y: float, z: float) -> Solid:
-    """A round knob standing on a face at height ``z``: what the gripper holds a lid by."""
-    return cylinder(KNOB_RADIUS, (x, y, z), KNOB_HEIGHT)
-
 
 
 def storage_box(n: int, rng: np.random.Generator) -> Design:
