@@ -18,7 +18,7 @@ from zap.bench.suite.families.common import (
     pick,
     split,
 )
-from zap.bench.suite.fasteners import Thread, bolt_down, nut
+from zap.bench.suite.fasteners import GRIP_HEAD, Thread, bolt_down, nut
 from zap.verify.gripper import FINGER_HALF_WIDTH, STROKE
 
 THROUGH = {"+z": "hole", "-z": "hole"}
@@ -28,14 +28,21 @@ GRIP_SPAN = STROKE * 1e3 - 5.0
 
 
 def shaft_stack(n: int, rng: np.random.Generator) -> Design:
-    """Shafts in blind bores of a housing, gears/bearings/spacers slid on, a nut on each."""
+    """Shafts in blind bores of a housing, gears/bearings/spacers slid on, a nut on each.
+
+    Built for a 2F-85: every item is at least :data:`GRIP_HEAD` tall (held across its
+    outside with the fingertips on the item below), and the shafts stand far enough apart
+    that the fingers turning one nut clear the neighbouring stack.
+    """
     if n < 3:
         raise ValueError(f"family 'shaft_stack' cannot make an assembly of {n} parts")
     shafts = 1 if n <= 10 else 2 if n <= 20 else 3
     per_shaft = split(n - 1 - 2 * shafts, shafts, rng)
     r = float(rng.uniform(5.0, 7.0))
     r_max = float(rng.uniform(18.0, 24.0))
-    spacing = 2 * r_max + 8.0
+    # The nut's fingertips sweep this far from its shaft as it is turned on (pad corner).
+    reach = float(np.hypot(1.8 * r + FINGER_ROOM, FINGER_HALF_WIDTH * 1e3))
+    spacing = r_max + reach + 2.0
     hb = float(rng.uniform(14.0, 20.0))
     bore = 0.6 * hb
     d = Design("shaft_stack", "factory",
@@ -51,7 +58,7 @@ def shaft_stack(n: int, rng: np.random.Generator) -> Design:
         items = []
         for _ in range(m):
             kind, role = kinds[int(rng.integers(3))]
-            h = float(rng.choice([4.0, 6.0, 8.0])) if kind != "spacer" else 3.0
+            h = GRIP_HEAD + (float(rng.choice([0.0, 2.0, 4.0])) if kind != "spacer" else 0.0)
             if kind == "gear":
                 ro = float(rng.uniform(0.6, 1.0)) * r_max
                 ro = round(ro, 1)
