@@ -249,7 +249,8 @@ def housing_cover(n: int, rng: np.random.Generator) -> Design:
 
 
 def dowel_plates(n: int, rng: np.random.Generator) -> Design:
-    """A stepped stack of plates, each located on the one below by dowel pins."""
+    """A stepped stack of plates, each located on the one below by dowel pins (standing
+    out of the plate below far enough for the 2F-85 to hold them)."""
     if n < 3:
         raise ValueError(f"family 'dowel_plates' cannot make an assembly of {n} parts")
     layers = int(rng.integers(-(-(n - 1) // 5), (n - 1) // 2 + 1))
@@ -258,9 +259,12 @@ def dowel_plates(n: int, rng: np.random.Generator) -> Design:
     # Narrow enough across y for the gripper to hold each plate by its long sides.
     width = float(rng.uniform(0.8, 1.0)) * GRIP_SPAN
     shrink = min(float(rng.uniform(6.0, 12.0)), (width / 2 - 18.0) / layers)
-    t = float(rng.uniform(9.0, 13.0))
+    # A pin stands well out of its plate, its centre of mass (where grasps are sought
+    # first) high enough for the 2F-85's fingertips to stop above the face; a plate takes
+    # the pins from below and, higher up, those of the next plate from above.
+    rise, sunk = GRIP_HEAD + 4.0, 4.0
+    t = rise + sunk + float(rng.uniform(2.0, 5.0))
     rp = float(rng.uniform(2.5, 3.5))
-    depth = 0.35 * t
     d = Design("dowel_plates", "factory",
                f"stack {layers} plate(s) on the base plate, each located by dowel pins")
     plates = [box((-size / 2, -width / 2, 0), (size / 2, width / 2, t))]
@@ -272,7 +276,7 @@ def dowel_plates(n: int, rng: np.random.Generator) -> Design:
         ix, iy = hx - 8.0 - 4.0 * (i % 2), hy - 8.0 - 2.0 * (i % 2)
         corners = [(ix, iy), (-ix, -iy), (-ix, iy), (ix, -iy)]
         pts = corners[:count]
-        solids = [cylinder(rp, (x, y, z - depth), 2 * depth) for x, y in pts]
+        solids = [cylinder(rp, (x, y, z - sunk), sunk + rise) for x, y in pts]
         plates[i] -= union(solids)
         pin_sets.append(solids)
     for i in range(len(pins)):
