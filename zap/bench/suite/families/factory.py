@@ -22,6 +22,9 @@ from zap.bench.suite.fasteners import GRIP_HEAD, Thread, bolt_down, nut
 from zap.verify.gripper import FINGER_HALF_WIDTH, STROKE
 
 THROUGH = {"+z": "hole", "-z": "hole"}
+#: Height of a flange's weld neck (mm): a gasket's tab is held with the closing axis
+#: vertical, and the 2F-85's linkage spans about 66 mm either side of the pads.
+NECK = 70.0
 #: Widest a part may be across where the robot must hold it (mm): the Robotiq 2F-85's
 #: stroke, less a margin for the open fingers.
 GRIP_SPAN = STROKE * 1e3 - 5.0
@@ -86,78 +89,86 @@ def shaft_stack(n: int, rng: np.random.Generator) -> Design:
 
 
 def bolted_flange(n: int, rng: np.random.Generator) -> Design:
-    """Two flanges on a spigot, optional gasket, bolts with nuts (and washers) or into taps."""
-    options = [(tapped, g, w, b) for tapped in (False, True) for g in (0, 1) for w in (0, 1)
-               for b in range(1, 13) if not (tapped and (w or b > 4))
-               and 2 + g + b * (1 if tapped else 2 + w) == n and (b >= 2 or n == 3)]
-    tapped, g, w, b = pick(rng, options, "bolted_flange", n)
-    # The flanges stay within GRIP_SPAN across (the 2F-85 holds them across a diameter):
-    # the bolts shrink when many must fit on the bolt circle.
-    fit = (GRIP_SPAN / 2 - 5.0 * b / (2 * np.pi)) / (3.6 * b / (2 * np.pi) + 2.6)
-    rb = min(float(rng.uniform(3.5, 4.5)), fit)
-    need = b * (3.6 * rb + 5.0) / (2 * np.pi)
-    bolt_circle = max(min(float(rng.uniform(24.0, 32.0)), GRIP_SPAN / 2 - 2.6 * rb), need)
+    """A blind flange on a flange's spigot, optional gasket, bolts into tapped holes or
+    studs screwed into the lower flange with a nut on each.
+
+    Built for a 2F-85, upright (everything goes on from above): the blind flange is held
+    by a knob, so it may be wider than the stroke, the gasket by a tab past the rim (the
+    lower flange stands on a weld neck so the fingers there clear the table); the bolt
+    circle is large enough that the fingers turning one nut or bolt clear its neighbours,
+    the knob and the spigot; nut and bolt heads are at least :data:`GRIP_HEAD` tall. (No
+    washers: a 2 mm ring lying on a face leaves the fingertips nothing to close on.)
+    """
+    options = [(tapped, g, b) for tapped in (False, True) for g in (0, 1) for b in range(1, 15)
+               if not (tapped and b > 4) and 2 + g + b * (1 if tapped else 2) == n
+               and (b >= 2 or n == 3)]
+    tapped, g, b = pick(rng, options, "bolted_flange", n)
+    rb = float(rng.uniform(3.5, 4.5))
+    head = 1.8 * rb  # nut and bolt head radius (bolt_down, nut)
+    # How far the fingertips reach from a nut's or bolt's axis (pad corner) as it turns.
+    reach = float(np.hypot(head + FINGER_ROOM, FINGER_HALF_WIDTH * 1e3))
+    apart = reach + head + 2.0  # nut to nut along the bolt circle
+    need = max(KNOB_RADIUS + reach + 2.0, apart / (2 * np.sin(np.pi / b)) if b > 1 else 0.0)
+    bolt_circle = max(float(rng.uniform(44.0, 56.0)), need)
     radius = bolt_circle + 2.6 * rb
-    t1 = float(rng.uniform(14.0, 18.0)) if tapped else float(rng.uniform(9.0, 12.0))
+    spigot = min(0.45 * bolt_circle, bolt_circle - reach - 2.0)
+    t1 = float(rng.uniform(14.0, 18.0)) if tapped else float(rng.uniform(10.0, 13.0))
     tg = 2.5 * g
-    t2 = float(rng.uniform(8.0, 11.0))
-    spigot = 0.45 * bolt_circle
+    t2 = float(rng.uniform(9.0, 12.0))
     top = t1 + tg + t2
+    nut_h = max(1.6 * rb, GRIP_HEAD)
+    depth = 0.6 * t1
     d = Design("bolted_flange", "factory",
-               f"bolt two flanges together with {b} bolt(s)"
-               + (" screwed into tapped holes" if tapped else " and nuts")
+               f"bolt a blind flange onto a flange with {b} "
+               + ("bolt(s) screwed into tapped holes" if tapped else "stud(s) and nut(s)")
                + (" over a gasket" if g else ""))
     phase = float(rng.uniform(0, np.pi))
-    angles = [2 * np.pi * i / b + phase for i in range(b)]
-    pts = [(bolt_circle * np.cos(a), bolt_circle * np.sin(a)) for a in angles]
-    bolts, threads = [], []
-    wash_h, nut_h = 2.0, 1.6 * rb
+    pts = [(bolt_circle * np.cos(2 * np.pi * i / b + phase),
+            bolt_circle * np.sin(2 * np.pi * i / b + phase)) for i in range(b)]
+    fasteners = []  # (solid, thread into the lower flange, thread of its nut or None)
     for x, y in pts:
         if tapped:
-            depth = 0.6 * t1
             solid, th = bolt_down(x, y, top, rb, tg + t2, depth)
+            fasteners.append((solid, th, None))
         else:
-            solid, th = bolt_down(x, y, top, rb, top + wash_h * w, nut_h + 2.0)
-        bolts.append(solid)
-        threads.append(th)
-    holes = [cylinder(rb, (x, y, -1.0), top + 2.0) for x, y in pts]
-    lower = cylinder(radius, (0, 0, 0), t1, segments=32) + cylinder(spigot, (0, 0, t1), tg + t2,
-                                                                   segments=32)
-    lower -= cylinder(0.5 * spigot, (0, 0, -1.0), top + 2.0)
-    if tapped:
-        lower -= union([th.solid() for th in threads])
-    else:
-        lower -= union(holes)
-    lo = d.add(lower, "lower flange", "base", {"+z": "peg", "-z": "hole" if not tapped else "flat"})
-    upper = cylinder(radius, (0, 0, t1 + tg), t2, segments=32) - union(holes)
-    upper -= cylinder(spigot, (0, 0, t1), tg + t2 + 1.0, segments=32)
-    up = d.add(upper, "upper flange", "panel", dict(THROUGH))
+            th = Thread(x, y, t1 - depth, depth, rb)
+            upper_th = Thread(x, y, top, nut_h + 2.0, rb)
+            solid = th.solid() + cylinder(rb, (x, y, t1), tg + t2) + upper_th.solid()
+            fasteners.append((solid, th, upper_th))
+    holes = union([cylinder(rb, (x, y, -1.0), top + 2.0) for x, y in pts])
+    locator = cylinder(spigot, (0, 0, t1), tg + 4.0, segments=32)  # into the blind flange
+    # A weld neck lifts the flange clear of the table for the fingers holding the gasket.
+    neck = tube(spigot + 4.0, 0.5 * spigot, (0, 0, -NECK), NECK)
+    lower = cylinder(radius, (0, 0, 0), t1, segments=32) + locator + neck
+    lower -= cylinder(0.5 * spigot, (0, 0, -NECK - 1.0), NECK + t1 + tg + 6.0)
+    lower -= union([th.solid() for _, th, _ in fasteners])
+    lo = d.add(lower, "lower flange", "base", {"+z": "peg", "-z": "flat"})
+    upper = cylinder(radius, (0, 0, t1 + tg), t2, segments=32) - holes - locator
+    upper += grip_knob(0.0, 0.0, top)
+    up = d.add(upper, "blind flange", "cover", {"-z": "blind_hole", "+z": "flat"})
     if g:
-        gasket = (cylinder(radius - 3.0, (0, 0, t1), tg, segments=32) - union(holes)
-                  - cylinder(spigot, (0, 0, t1 - 1), tg + 2, segments=32))
+        # A handle tab out past the rim: the only place fingers fit round a thin gasket.
+        tab = box((radius - 4.0, -10.0, t1), (radius + 18.0, 10.0, t1 + tg))
+        gasket = (cylinder(radius - 3.0, (0, 0, t1), tg, segments=32)
+                  + tab.rotate((0.0, 0.0, float(np.degrees(phase + np.pi / b))))
+                  - holes - cylinder(spigot, (0, 0, t1 - 1), tg + 2, segments=32))
         gs = d.add(gasket, "gasket", "other", dict(THROUGH))
         d.mate(lo, gs)
         d.mate(gs, up)
     d.mate(lo, up)
-    for solid, th in zip(bolts, threads, strict=True):
-        bt = d.add(solid, "bolt", "fastener", {"-z": "thread", "+z": "flat"}, "bolt")
+    for solid, _, upper_th in fasteners:
+        name, feats = (("bolt", {"-z": "thread", "+z": "flat"}) if upper_th is None
+                       else ("stud", {"-z": "thread", "+z": "thread"}))
+        bt = d.add(solid, name, "fastener", feats, name)
         d.mate(bt, lo)
         d.mate(bt, up)
         if g:
             d.mate(bt, gs)
-        if tapped:
-            continue
-        under = lo
-        if w:
-            washer = tube(1.7 * rb, rb, (th.x, th.y, -wash_h), wash_h)
-            ws = d.add(washer, "washer", "ring", dict(THROUGH), "washer")
-            d.mate(ws, lo)
-            d.mate(ws, bt)
-            under = ws
-        nt = d.add(nut(th, -wash_h * w - nut_h, nut_h), "nut", "nut",
-                   {"+z": "thread", "-z": "thread"}, "nut")
-        d.mate(nt, bt)
-        d.mate(nt, under)
+        if upper_th is not None:
+            nt = d.add(nut(upper_th, top, nut_h), "nut", "nut",
+                       {"+z": "thread", "-z": "thread"}, "nut")
+            d.mate(nt, bt)
+            d.mate(nt, up)
     return d
 
 
