@@ -71,8 +71,6 @@ def test_trapped_ring_is_unsolvable(tmp_path):
 
 @pytest.mark.slow
 def test_solvable_threaded_assembly_and_random_orders(tmp_path):
-    # Seed 2: with the 2F-85's measured fingertips, seeds 1 and 3 stack 3 mm spacers that
-    # no grasp holds clear of what lies under them (the builder rejects such designs).
     a = generate("shaft_stack", 4, seed=2)
     result = check_assembly(a, "simple", 0, cache_dir=str(tmp_path))
     assert result.ok, result.problems
