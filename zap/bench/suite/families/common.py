@@ -8,13 +8,20 @@ from collections.abc import Iterable, Sequence
 import numpy as np
 
 from zap.bench.suite.csg import Solid, cylinder
-from zap.verify.gripper import TIP_THICKNESS
+from zap.verify.gripper import FINGER_HALF_WIDTH, TIP_THICKNESS
 
 #: Grasp features, so that a Robotiq 2F-85 (85 mm stroke, fingertips about 19 mm thick
 #: outside each pad) can hold a part that lies flush in a box: a knob on a lid wider than
 #: the stroke, room for the fingers around loose items.
 KNOB_RADIUS, KNOB_HEIGHT = 12.0, 22.0
 FINGER_ROOM = round(TIP_THICKNESS * 1e3 + 5.0)  # a fingertip's thickness and a margin (mm)
+
+
+def turning_reach(radius: float) -> float:
+    """How far (mm) the fingertips reach from the axis of a part held across ``radius`` as it
+    is screwed in (the corner of a pad's box: FINGER_ROOM out, FINGER_HALF_WIDTH along):
+    neighbours and knobs standing as high must keep outside it."""
+    return float(np.hypot(radius + FINGER_ROOM, FINGER_HALF_WIDTH * 1e3))
 
 
 def grip_knob(x: float, y: float, z: float, radius: float = KNOB_RADIUS,

@@ -17,9 +17,10 @@ from zap.bench.suite.families.common import (
     key,
     pick,
     split,
+    turning_reach,
 )
 from zap.bench.suite.fasteners import GRIP_HEAD, Thread, bolt_down, nut
-from zap.verify.gripper import FINGER_HALF_WIDTH, STROKE
+from zap.verify.gripper import STROKE
 
 THROUGH = {"+z": "hole", "-z": "hole"}
 #: Height of a flange's weld neck (mm): a gasket's tab is held with the closing axis
@@ -43,8 +44,7 @@ def shaft_stack(n: int, rng: np.random.Generator) -> Design:
     per_shaft = split(n - 1 - 2 * shafts, shafts, rng)
     r = float(rng.uniform(5.0, 7.0))
     r_max = float(rng.uniform(18.0, 24.0))
-    # The nut's fingertips sweep this far from its shaft as it is turned on (pad corner).
-    reach = float(np.hypot(1.8 * r + FINGER_ROOM, FINGER_HALF_WIDTH * 1e3))
+    reach = turning_reach(1.8 * r)  # round the nut as it is turned on
     spacing = r_max + reach + 2.0
     hb = float(rng.uniform(14.0, 20.0))
     bore = 0.6 * hb
@@ -105,8 +105,7 @@ def bolted_flange(n: int, rng: np.random.Generator) -> Design:
     tapped, g, b = pick(rng, options, "bolted_flange", n)
     rb = float(rng.uniform(3.5, 4.5))
     head = 1.8 * rb  # nut and bolt head radius (bolt_down, nut)
-    # How far the fingertips reach from a nut's or bolt's axis (pad corner) as it turns.
-    reach = float(np.hypot(head + FINGER_ROOM, FINGER_HALF_WIDTH * 1e3))
+    reach = turning_reach(head)
     apart = reach + head + 2.0  # nut to nut along the bolt circle
     need = max(KNOB_RADIUS + reach + 2.0, apart / (2 * np.sin(np.pi / b)) if b > 1 else 0.0)
     bolt_circle = max(float(rng.uniform(44.0, 56.0)), need)
@@ -197,8 +196,7 @@ def housing_cover(n: int, rng: np.random.Generator) -> Design:
     screws, pins, contents = pick(rng, options, "housing_cover", n)
     wall, floor, tc, rs = 10.0, 8.0, 6.0, 2.8
     head = 1.8 * rs  # the cap screw's head radius (bolt_down)
-    # How far the fingertips reach from a screw's axis (corner of the pad's box) as it turns.
-    reach = float(np.hypot(head + FINGER_ROOM, FINGER_HALF_WIDTH * 1e3))
+    reach = turning_reach(head)
     pitch = head + reach
     rc = float(rng.uniform(8.0, 11.0))
     rows = 1 if contents <= 3 else 2
