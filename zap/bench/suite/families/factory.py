@@ -90,7 +90,7 @@ def shaft_stack(n: int, rng: np.random.Generator) -> Design:
 
 def bolted_flange(n: int, rng: np.random.Generator) -> Design:
     """A blind flange on a flange's spigot, optional gasket, bolts into tapped holes or
-    studs screwed into the lower flange with a nut on each.
+    studs pressed into the lower flange with a nut on each.
 
     Built for a 2F-85, upright (everything goes on from above): the blind flange is held
     by a knob, so it may be wider than the stroke, the gasket by a tab past the rim (the
@@ -124,23 +124,23 @@ def bolted_flange(n: int, rng: np.random.Generator) -> Design:
     phase = float(rng.uniform(0, np.pi))
     pts = [(bolt_circle * np.cos(2 * np.pi * i / b + phase),
             bolt_circle * np.sin(2 * np.pi * i / b + phase)) for i in range(b)]
-    fasteners = []  # (solid, thread into the lower flange, thread of its nut or None)
+    fasteners = []  # (solid, its seat in the lower flange, thread of its nut or None)
     for x, y in pts:
         if tapped:
             solid, th = bolt_down(x, y, top, rb, tg + t2, depth)
-            fasteners.append((solid, th, None))
-        else:
-            th = Thread(x, y, t1 - depth, depth, rb)
+            fasteners.append((solid, th.solid(), None))
+        else:  # a stud pressed into a blind hole (a tapped one per stud costs too many faces)
+            seat = cylinder(rb, (x, y, t1 - depth), depth)
             upper_th = Thread(x, y, top, nut_h + 2.0, rb)
-            solid = th.solid() + cylinder(rb, (x, y, t1), tg + t2) + upper_th.solid()
-            fasteners.append((solid, th, upper_th))
+            solid = seat + cylinder(rb, (x, y, t1), tg + t2) + upper_th.solid()
+            fasteners.append((solid, seat, upper_th))
     holes = union([cylinder(rb, (x, y, -1.0), top + 2.0) for x, y in pts])
     locator = cylinder(spigot, (0, 0, t1), tg + 4.0, segments=32)  # into the blind flange
     # A weld neck lifts the flange clear of the table for the fingers holding the gasket.
     neck = tube(spigot + 4.0, 0.5 * spigot, (0, 0, -NECK), NECK)
     lower = cylinder(radius, (0, 0, 0), t1, segments=32) + locator + neck
     lower -= cylinder(0.5 * spigot, (0, 0, -NECK - 1.0), NECK + t1 + tg + 6.0)
-    lower -= union([th.solid() for _, th, _ in fasteners])
+    lower -= union([seat for _, seat, _ in fasteners])
     lo = d.add(lower, "lower flange", "base", {"+z": "peg", "-z": "flat"})
     upper = cylinder(radius, (0, 0, t1 + tg), t2, segments=32) - holes - locator
     upper += grip_knob(0.0, 0.0, top)
@@ -157,7 +157,7 @@ def bolted_flange(n: int, rng: np.random.Generator) -> Design:
     d.mate(lo, up)
     for solid, _, upper_th in fasteners:
         name, feats = (("bolt", {"-z": "thread", "+z": "flat"}) if upper_th is None
-                       else ("stud", {"-z": "thread", "+z": "thread"}))
+                       else ("stud", {"-z": "peg", "+z": "thread"}))
         bt = d.add(solid, name, "fastener", feats, name)
         d.mate(bt, lo)
         d.mate(bt, up)
