@@ -188,10 +188,11 @@ def housing_cover(n: int, rng: np.random.Generator) -> Design:
     Built for a 2F-85: each cartridge stands :data:`FINGER_ROOM` clear of its neighbours
     and of the pocket's walls (fingers fit beside it, closing along either axis), the
     cover is held by a knob, and the cap screws keep their heads and the knob out of the
-    circle the fingertips sweep as a screw is turned in. Large sizes come from more
-    screws round a longer rim, not from packing cartridges tighter.
+    circle the fingertips sweep as a screw is turned in. Large sizes take a larger
+    housing, not cartridges packed tighter (at most 4 screws: each tapped hole costs the
+    housing about a thousand faces).
     """
-    options = [(s, p, c) for s in range(1, 15) for p in (0, 2) for c in range(0, 7)
+    options = [(s, p, c) for s in range(1, 5) for p in (0, 2) for c in range(0, 13)
                if 2 + s + p + c == n and (s >= 2 or n <= 4)]
     screws, pins, contents = pick(rng, options, "housing_cover", n)
     wall, floor, tc, rs = 10.0, 8.0, 6.0, 2.8
@@ -199,7 +200,7 @@ def housing_cover(n: int, rng: np.random.Generator) -> Design:
     reach = turning_reach(head)
     pitch = head + reach
     rc = float(rng.uniform(8.0, 11.0))
-    rows = 1 if contents <= 3 else 2
+    rows = 1 if contents <= 3 else 2 if contents <= 8 else 3
     cols = -(-contents // rows)
     step = 2 * rc + FINGER_ROOM  # cartridge to cartridge: a fingertip fits between
     half_pocket = [(k - 1) / 2 * step + rc + FINGER_ROOM + 1.0 for k in (max(cols, 1), rows)]
@@ -211,7 +212,7 @@ def housing_cover(n: int, rng: np.random.Generator) -> Design:
         return [sp for sp in _ring(length / 2 - wall / 2, hy, pitch)
                 if np.hypot(*sp) >= KNOB_RADIUS + reach + 1.0]
 
-    while len(ring()) < screws + pins:  # a longer housing takes more screws
+    while len(ring()) < screws + pins:  # a short housing has no room for them all
         length += pitch
     height = float(rng.uniform(40.0, 55.0))
     d = Design("housing_cover", "factory",
