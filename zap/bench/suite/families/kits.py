@@ -22,8 +22,22 @@ import numpy as np
 from zap.bench.suite.csg import box, cylinder, union
 from zap.bench.suite.design import Design
 from zap.bench.suite.families.common import pick
+from zap.bench.suite.families.other import FINGER_ROOM
+from zap.verify.gripper import LINK_OUTER, PALM_HALF
 
 CLEAR = 0.008  # fraction of the estimated diagonal kept between parts that do not mate
+
+#: A screw's head (a cap screw's) stands this far out of the face it rests on (mm): the 2F-85
+#: holds a screw by its head while driving it, with PAD_ENGAGE of pad on it and its fingertips
+#: short of the face by more than the contact tolerance; a 4 mm pan head leaves no such grasp.
+HEAD_LENGTH = 8.0
+
+#: How far a rail's screws stand from the sides' front and back edges (mm): the 2F-85's
+#: linkage reaches LINK_OUTER (about 62 mm) from the closing line, plus a margin.
+EDGE_ROOM = round(LINK_OUTER[0] * 1e3) + 8.0
+#: Room (mm) between a crate's end walls and its first and last items: the gripper's palm
+#: (PALM_HALF, 37.5 mm beside the closing line) reaches down past the item's top.
+END_ROOM = round(PALM_HALF[1] * 1e3) + 8.0
 
 #: (y, z) corners of the rail positions, filled in this order (front-low first)
 _RAIL_SLOTS = ("front-low", "back-low", "back-high", "front-high")
@@ -33,9 +47,8 @@ def _screw_x(x_face: float, inward: float, y: float, z: float, shank: float, r: 
              ) -> tuple:
     """A screw along x whose head rests on the face at ``x_face``; the shank points
     ``inward`` (+1 or -1) for ``shank`` mm. Returns (screw solid, shank solid)."""
-    head_len = 4.0
-    start = x_face - head_len if inward > 0 else x_face
-    head = cylinder(1.9 * r, (start, y, z), head_len, axis="x")
+    start = x_face - HEAD_LENGTH if inward > 0 else x_face
+    head = cylinder(1.9 * r, (start, y, z), HEAD_LENGTH, axis="x")
     stem = cylinder(r, (x_face, y, z), inward * shank, axis="x")
     return head + stem, stem
 
@@ -58,8 +71,11 @@ def panel_kit(n: int, rng: np.random.Generator) -> Design:
     x0, x1 = -w / 2, w / 2
     sides = [box((x0 - t, 0, 0), (x0, depth, h)), box((x1, 0, 0), (x1 + t, depth, h))]
     rh, rw = 40.0, 22.0
-    spots = {"front-low": (45.0, 90.0), "back-low": (depth - 45.0, 90.0),
-             "back-high": (depth - 45.0, h - 80.0), "front-high": (45.0, h - 80.0)}
+    # The rails stand EDGE_ROOM in from the front and back edges: the stool is built lying on
+    # an edge (its glides go in from below), and the gripper's linkage beside a screw head
+    # must stay above the table.
+    spots = {"front-low": (EDGE_ROOM, 90.0), "back-low": (depth - EDGE_ROOM, 90.0),
+             "back-high": (depth - EDGE_ROOM, h - 80.0), "front-high": (EDGE_ROOM, h - 80.0)}
     rail_parts, screws = [], []
     for name in _RAIL_SLOTS[:rails]:
         y, z = spots[name]
@@ -168,28 +184,28 @@ def crate(n: int, rng: np.random.Generator) -> Design:
             for short_wall, xc in ((2, tw / 2), (3, length - tw / 2)):
                 for z in heights:
                     stem = cylinder(rs, (xc, y_face, z), inward * (tw + 20.0), axis="y")
-                    head_start = (xc, y_face - 4.0, z) if inward > 0 else (xc, y_face, z)
-                    screw = cylinder(1.9 * rs, head_start, 4.0, axis="y") + stem
+                    head_start = ((xc, y_face - HEAD_LENGTH, z) if inward > 0
+                                  else (xc, y_face, z))
+                    screw = cylinder(1.9 * rs, head_start, HEAD_LENGTH, axis="y") + stem
                     walls[long_wall] -= stem
                     walls[short_wall] -= stem
                     screws.append((screw, long_wall, short_wall))
-    inner_lo = (tw + clear, tw + clear)
-    inner_hi = (length - tw - clear, width - tw - clear)
     # small loose items (a quarter of the floor's width at most), so none of them looks like
-    # the base: the floor and the lid are the two candidates a planner must choose between
-    span = min((inner_hi[0] - inner_lo[0] - clear * (n_contents - 1)) / n_contents,
-               0.25 * width)
+    # the base: the floor and the lid are the two candidates a planner must choose between.
+    # They stand in a row down the middle, FINGER_ROOM apart and END_ROOM from the end walls,
+    # so the gripper reaches each between the tall walls, closing across the crate's width.
+    pitch = (length - 2 * tw - 2 * END_ROOM) / n_contents
+    span = min(pitch - FINGER_ROOM, 0.25 * width)
     deep = 0.25 * width
     items = []
     for i in range(n_contents):
-        xa = inner_lo[0] + i * (span + clear)
+        xc = tw + END_ROOM + (i + 0.5) * pitch
         ih = float(rng.uniform(0.3, 0.6)) * (hw - groove - clear)
         if rng.random() < 0.5:
-            items.append((cylinder(span / 2 - 1.0, (xa + span / 2, width / 2, tf), ih),
-                          "canister"))
+            items.append((cylinder(span / 2, (xc, width / 2, tf), ih), "canister"))
         else:
-            items.append((box((xa, width / 2 - deep / 2, tf), (xa + span, width / 2 + deep / 2,
-                                                               tf + ih)), "block"))
+            items.append((box((xc - span / 2, width / 2 - deep / 2, tf),
+                              (xc + span / 2, width / 2 + deep / 2, tf + ih)), "block"))
     handles = []
     lid_top = z_hi - groove + tf
     for i in range(n_handles):

@@ -17,6 +17,7 @@ CLEAR = 0.008  # fraction of the estimated diagonal kept between parts that do n
 #: the stroke, room for the fingers around loose items.
 KNOB_RADIUS, KNOB_HEIGHT = 12.0, 22.0
 FINGER_ROOM = round(TIP_THICKNESS * 1e3 + 5.0)  # a fingertip's thickness and a margin (mm)
+HANDLE = (120.0, 20.0, 30.0)  # a carry handle's longest length, width (the grasp's), height
 
 
 def grip_knob(x: float, y: float, z: float) -> Solid:
@@ -24,64 +25,93 @@ def grip_knob(x: float, y: float, z: float) -> Solid:
     return cylinder(KNOB_RADIUS, (x, y, z), KNOB_HEIGHT)
 
 
+def carry_handle(z: float, length: float, width: float) -> Solid:
+    """A bar handle centred on a ``length`` x ``width`` lid's top face at height ``z``, along
+    its longer side: the grasp sampler seeds contacts by area, and a knob is too small a
+    share of a deep lid's skin to be sampled reliably; the bar's long faces are an easy pair
+    across its width."""
+    along = min(HANDLE[0], 0.7 * max(length, width))
+    half = (along / 2, HANDLE[1] / 2) if length >= width else (HANDLE[1] / 2, along / 2)
+    return box((-half[0], -half[1], z), (half[0], half[1], z + HANDLE[2]))
+
+
 
 def storage_box(n: int, rng: np.random.Generator) -> Design:
-    """A box with dividers in wall grooves, loose contents in the compartments, a lipped lid."""
-    options = [(v, n - 2 - v) for v in range(0, 4) if 1 <= n - 2 - v <= 8 * (v + 1)]
+    """A box with dividers in wall grooves, items standing proud of the rim, a deep lid.
+
+    Why this shape: a 2F-85 holds an item by its top with the fingertips beside it and
+    the linkage and palm above it, so an item must stand above the rim and the dividers
+    (the lid, a cover whose skirt stands on the rim, takes their tops), and items stand
+    :data:`FINGER_ROOM` apart. The lid is held by a carry handle (:func:`carry_handle`).
+    What stays a puzzle: the lid closes the box, and a divider's gripper would hit the
+    taller items beside its groove, so the dividers go in first.
+    """
+    options = [(v, n - 2 - v) for v in range(0, 4) if 1 <= n - 2 - v <= 9 * (v + 1)]
     dividers, contents = pick(rng, options, "storage_box", n)
-    length, width = float(rng.uniform(180.0, 260.0)), float(rng.uniform(120.0, 170.0))
-    height, wall, floor, lip = float(rng.uniform(70.0, 95.0)), 6.0, 6.0, 8.0
-    clear = CLEAR * float(np.linalg.norm([length, width, height]))
+    per = split(contents, dividers + 1, rng)
+    rows = 2 if max(per) <= 6 else 3
+    # a cell per item, FINGER_ROOM wider than the item: the fingertips fit between items
+    px, py = float(rng.uniform(55.0, 70.0)), float(rng.uniform(55.0, 70.0))
+    wall, floor, panel = 6.0, 6.0, 4.0
+    rim = float(rng.uniform(45.0, 65.0))
+    lengths = [max(1, -(-k // rows)) * px for k in per]
+    inner_l, inner_w = sum(lengths) + dividers * panel, rows * py
+    length, width = inner_l + 2 * wall, inner_w + 2 * wall
     d = Design("storage_box", "other",
                f"pack a box: {dividers} divider(s) into the wall grooves, {contents} item(s) into "
-               "the compartments, then close the lid")
-    inner = ((-length / 2 + wall, -width / 2 + wall), (length / 2 - wall, width / 2 - wall))
-    shell = box((-length / 2, -width / 2, 0), (length / 2, width / 2, height))
-    shell -= box((inner[0][0], inner[0][1], floor), (inner[1][0], inner[1][1], height + 1))
-    lid = box((-length / 2, -width / 2, height), (length / 2, width / 2, height + 5.0))
-    lid += box((inner[0][0], inner[0][1], height - lip), (inner[1][0], inner[1][1], height))
-    lid -= box((inner[0][0] + 4, inner[0][1] + 4, height - lip - 1),
-               (inner[1][0] - 4, inner[1][1] - 4, height))
-    lid += grip_knob(0.0, 0.0, height + 5.0)
-    top = height - lip - clear
-    xs = [inner[0][0] + (inner[1][0] - inner[0][0]) * (i + 1) / (dividers + 1)
-          for i in range(dividers)]
-    panels = [box((x - 2.0, inner[0][1] - 3.0, floor), (x + 2.0, inner[1][1] + 3.0, top))
-              for x in xs]
-    for x in xs:  # grooves run to the rim so the dividers slide out upwards
-        shell -= box((x - 2.0, inner[0][1] - 3.0, floor), (x + 2.0, inner[1][1] + 3.0, height + 1))
-    bounds = [inner[0][0], *xs, inner[1][0]]
-    per = split(contents, dividers + 1, rng)
+               "the compartments, then put the lid over them")
+    shell = box((-length / 2, -width / 2, 0), (length / 2, width / 2, rim))
+    shell -= box((-inner_l / 2, -inner_w / 2, floor), (inner_l / 2, inner_w / 2, rim + 1))
+    xs, x = [], -inner_l / 2
+    for span in lengths[:-1]:
+        x += span
+        xs.append(x + panel / 2)
+        x += panel
+    clear = CLEAR * float(np.linalg.norm([length, width, rim + 45.0]))
+    panels = [box((c - panel / 2, -inner_w / 2 - 3.0, floor), (c + panel / 2, inner_w / 2 + 3.0,
+                                                               rim - clear)) for c in xs]
+    for c in xs:  # grooves run to the rim so the dividers slide in from above
+        shell -= box((c - panel / 2, -inner_w / 2 - 3.0, floor), (c + panel / 2, inner_w / 2 + 3.0,
+                                                                 rim + 1))
     items: list[tuple[Solid, str]] = []
-    for c, count in enumerate(per):
-        if not count:
-            continue
-        x0 = bounds[c] + (2.0 if c else 0.0) + clear
-        x1 = bounds[c + 1] - (2.0 if c < dividers else 0.0) - clear
-        rows = int(np.ceil(count / 2))
-        cols = 1 if count == 1 else 2
-        cw, ch = (x1 - x0) / cols, (inner[1][1] - inner[0][1] - 2 * clear) / rows
-        for i in range(count):
-            cx = x0 + (i % cols + 0.5) * cw
-            cy = inner[0][1] + clear + (i // cols + 0.5) * ch
-            hw, hd = 0.5 * cw - FINGER_ROOM, 0.5 * ch - FINGER_ROOM
-            if min(hw, hd) < 6.0:  # too tight a compartment for fingers: a smaller item
-                hw = hd = 6.0
-            h = float(rng.uniform(0.4, 1.0)) * (top - floor - clear)
+    tallest, x0 = rim, -inner_l / 2
+    for span, count in zip(lengths, per, strict=True):
+        cells = rng.permutation(rows * max(1, -(-count // rows)))[:count]
+        for cell in cells:
+            cx = x0 + (int(cell) // rows + 0.5) * px
+            cy = -inner_w / 2 + (int(cell) % rows + 0.5) * py
+            hw = 0.5 * float(rng.uniform(0.75, 1.0)) * (px - FINGER_ROOM)
+            hd = 0.5 * float(rng.uniform(0.75, 1.0)) * (py - FINGER_ROOM)
+            top = rim + float(rng.uniform(20.0, 45.0))  # held above the rim
+            tallest = max(tallest, top)
             if rng.random() < 0.5:
-                r = min(hw, hd)
-                items.append((cylinder(r, (cx, cy, floor), h), "canister"))
+                items.append((cylinder(min(hw, hd), (cx, cy, floor), top - floor), "canister"))
             else:
-                items.append((box((cx - hw, cy - hd, floor), (cx + hw, cy + hd, floor + h)),
-                              "block"))
+                items.append((box((cx - hw, cy - hd, floor), (cx + hw, cy + hd, top)), "block"))
+        x0 += span + panel
+    ceiling = tallest + clear
+    lid = box((-length / 2, -width / 2, rim), (length / 2, width / 2, ceiling + 5.0))
+    lid -= box((-inner_l / 2, -inner_w / 2, rim - 1.0), (inner_l / 2, inner_w / 2, ceiling))
+    lid += carry_handle(ceiling + 5.0, length, width)
     bx = d.add(shell, "box", "base", {"+z": "socket", "-z": "flat"})
-    d.mate(bx, d.add(lid, "lid", "cover", {"-z": "peg", "+z": "flat"}))
+    d.mate(bx, d.add(lid, "lid", "cover", {"-z": "socket", "+z": "flat"}))
     for p in panels:
         d.mate(bx, d.add(p, "divider", "panel", {"+y": "peg", "-y": "peg", "-z": "flat"},
                          "divider"))
     for solid, name in items:
         d.mate(bx, d.add(solid, name, "other", {"-z": "flat"}))
     return d
+
+
+#: A cross pin's head (clevis pin), outside the beam's face: a pin flush in its hole leaves
+#: the fingers nothing to hold, the head is what the gripper holds while pushing it in.
+PIN_HEAD_RADIUS, PIN_HEAD_LENGTH = 8.0, 10.0
+
+
+def _headed(shank: Solid, x: float, y_face: float, z: float) -> Solid:
+    """The pin: its shank and a head resting on the face at ``y_face`` (the pin goes in +y)."""
+    return shank + cylinder(PIN_HEAD_RADIUS, (x, y_face - PIN_HEAD_LENGTH, z), PIN_HEAD_LENGTH,
+                            axis="y")
 
 
 def truss(n: int, rng: np.random.Generator) -> Design:
@@ -126,16 +156,16 @@ def truss(n: int, rng: np.random.Generator) -> Design:
     top_at = sorted(int(covered[i]) for i in rng.choice(len(covered), n_top, replace=False))
     pins = []
     for i in bottom_at:
-        pin = cylinder(rp, (xs[i], -bw / 2, bh - depth / 2), bw, axis="y")
-        base -= pin
-        post_solids[i] -= pin
-        pins.append((pin, i, None))
+        shank = cylinder(rp, (xs[i], -bw / 2, bh - depth / 2), bw, axis="y")
+        base -= shank
+        post_solids[i] -= shank
+        pins.append((_headed(shank, xs[i], -bw / 2, bh - depth / 2), i, None))
     for i in top_at:
         s = next(k for k, m in enumerate(seg_posts) if i in m)
-        pin = cylinder(rp, (xs[i], -bw / 2, z_top - depth / 2), bw, axis="y")
-        seg_solids[s] -= pin
-        post_solids[i] -= pin
-        pins.append((pin, i, s))
+        shank = cylinder(rp, (xs[i], -bw / 2, z_top - depth / 2), bw, axis="y")
+        seg_solids[s] -= shank
+        post_solids[i] -= shank
+        pins.append((_headed(shank, xs[i], -bw / 2, z_top - depth / 2), i, s))
     bs = d.add(base, "base beam", "base", {"+z": "socket", "+y": "hole", "-y": "hole"})
     post_ids = []
     for i, solid in enumerate(post_solids):
@@ -152,39 +182,45 @@ def truss(n: int, rng: np.random.Generator) -> Design:
         for i in members:
             d.mate(seg_ids[-1], post_ids[i])
     for pin, i, s in pins:
-        p = d.add(pin, "cross pin", "pin", {"+y": "peg", "-y": "peg"}, "pin")
+        p = d.add(pin, "cross pin", "pin", {"+y": "peg", "-y": "flat"}, "pin")
         d.mate(p, post_ids[i])
         d.mate(p, bs if s is None else seg_ids[s])
     return d
 
 
+#: A tray puzzle piece's peg knob (a wooden peg puzzle's), and the rib between two rows: wide
+#: enough that a fingertip and finger beside one row's knob miss the next row's knobs.
+PEG_KNOB_RADIUS, PEG_KNOB_HEIGHT = 5.0, 20.0
+ROW_RIB = 14.0
+
+
 def tray_puzzle(n: int, rng: np.random.Generator) -> Design:
-    """Hooked pieces in the rows of a tray: each piece's tab locks the next, so order matters."""
+    """Hooked pieces in the rows of a tray: each piece's tab locks the next, so order matters.
+
+    Each piece carries a peg knob, as on a wooden peg puzzle: the pieces lie flush in
+    their rows, so the 2F-85 holds a piece by its knob, its fingertips above the tray
+    and the knobs of the next row (:data:`ROW_RIB` apart) outside its fingers. The lid
+    is a cap over the knobs resting on the rim, held by a knob of its own.
+    """
     options = [(rows, lid) for rows in (1, 2, 3, 4) for lid in (0, 1)
                if 2 * rows <= n - 1 - lid <= 8 * rows]
     rows, lid = pick(rng, options, "tray_puzzle", n)
     per_row = split(n - 1 - lid, rows, rng)
-    row_w, rib, wall, floor = 32.0, 6.0, 8.0, 6.0
+    row_w, wall, floor = 32.0, 8.0, 6.0
     hc = float(rng.uniform(26.0, 34.0))
     tab, hook = 10.0, hc / 3
-    cav_len = max(per_row) * float(rng.uniform(26.0, 34.0))
-    cav_w = rows * row_w + (rows - 1) * rib
-    rebate = 4.0 if lid else 0.0
+    cav_len = max(per_row) * float(rng.uniform(36.0, 44.0))
+    cav_w = rows * row_w + (rows - 1) * ROW_RIB
     d = Design("tray_puzzle", "other",
-               f"fill a puzzle tray: {sum(per_row)} hooked piece(s) in {rows} row(s), each tab "
-               "over the notch of the next" + (", then the lid" if lid else ""))
-    tray = box((-cav_len / 2 - wall, -cav_w / 2 - wall, 0),
-               (cav_len / 2 + wall, cav_w / 2 + wall, floor + hc + rebate))
-    lid_solid = None
-    if lid:
-        lid_solid = box((-cav_len / 2 - wall / 2, -cav_w / 2 - wall / 2, floor + hc),
-                        (cav_len / 2 + wall / 2, cav_w / 2 + wall / 2, floor + hc + rebate))
-        tray -= lid_solid
+               f"fill a puzzle tray: {sum(per_row)} hooked piece(s) with peg knobs in {rows} "
+               "row(s), each tab over the notch of the next" + (", then the lid" if lid else ""))
     top = floor + hc
+    tray = box((-cav_len / 2 - wall, -cav_w / 2 - wall, 0), (cav_len / 2 + wall, cav_w / 2 + wall,
+                                                             top))
     rows_solids = []
     for r, m in enumerate(per_row):
-        y0 = -cav_w / 2 + r * (row_w + rib)
-        widths = rng.uniform(0.7, 1.3, m)
+        y0 = -cav_w / 2 + r * (row_w + ROW_RIB)
+        widths = rng.uniform(0.8, 1.2, m)
         edges = list(-cav_len / 2 + cav_len * np.concatenate([[0.0], np.cumsum(widths)])
                      / widths.sum())
         tabs = [box((edges[j + 1], y0, top - hook), (edges[j + 1] + tab, y0 + row_w, top))
@@ -196,25 +232,34 @@ def tray_puzzle(n: int, rng: np.random.Generator) -> Design:
                 piece += tabs[j]
             if j > 0:
                 piece -= tabs[j - 1]
+            # the knob stands on the piece's own top, clear of the notch the last tab covers
+            x_knob = 0.5 * (edges[j] + (tab if j else 0.0) + edges[j + 1])
+            piece += cylinder(PEG_KNOB_RADIUS, (x_knob, y0 + row_w / 2, top), PEG_KNOB_HEIGHT)
             pieces.append(piece)
         tray -= box((-cav_len / 2, y0, floor), (cav_len / 2, y0 + row_w, top + 1.0))
         rows_solids.append(pieces)
+    lid_solid = None
+    if lid:
+        clear = CLEAR * float(np.linalg.norm([cav_len, cav_w, hc]))
+        ceiling = top + PEG_KNOB_HEIGHT + clear
+        lid_solid = box((-cav_len / 2 - wall, -cav_w / 2 - wall, top),
+                        (cav_len / 2 + wall, cav_w / 2 + wall, ceiling + 5.0))
+        lid_solid -= box((-cav_len / 2 - clear, -cav_w / 2 - clear, top - 1.0),
+                         (cav_len / 2 + clear, cav_w / 2 + clear, ceiling))
+        lid_solid += grip_knob(0.0, 0.0, ceiling + 5.0)
     tr = d.add(tray, "tray", "base", {"+z": "socket", "-z": "flat"})
-    lid_id = d.add(lid_solid, "lid", "cover", {"-z": "flat"}) if lid_solid is not None else None
-    if lid_id is not None:
-        d.mate(tr, lid_id)
+    if lid_solid is not None:
+        d.mate(tr, d.add(lid_solid, "lid", "cover", {"-z": "socket", "+z": "flat"}))
     for pieces in rows_solids:
         ids = []
         for j, piece in enumerate(pieces):
-            feats = {"-z": "flat"}
+            feats = {"-z": "flat", "+z": "peg"}
             if j < len(pieces) - 1:
                 feats["+x"] = "peg"
             if j > 0:
                 feats["-x"] = "slot"
             ids.append(d.add(piece, "puzzle piece", "other", feats))
             d.mate(tr, ids[-1])
-            if lid_id is not None:
-                d.mate(lid_id, ids[-1])
             if j:
                 d.mate(ids[j - 1], ids[j])
     return d
