@@ -129,7 +129,9 @@ def truss(n: int, rng: np.random.Generator) -> Design:
     posts, segs, n_bottom, n_top = pick(rng, options, "truss", n)
     spacing = float(rng.uniform(110.0, 150.0))
     hp = float(rng.uniform(140.0, 220.0))
-    bw, bh, ps, depth, rp = 40.0, 50.0, 30.0, 25.0, 5.0
+    # the beam stands tall enough that the gripper's palm (PALM_HALF beside the closing line)
+    # clears the table while it pushes in a bottom cross pin
+    bw, bh, ps, depth, rp = 40.0, 65.0, 30.0, 25.0, 5.0
     length = (posts + 1) * spacing
     clear = CLEAR * float(np.linalg.norm([length, bw, hp + 2 * bh]))
     d = Design("truss", "other",
