@@ -4,7 +4,7 @@ Each design is generated, then searched for a complete order with the physical v
 (table, gravity, grasp clearance) in the cell orientation the family is built in: a
 storage box's items and lid, a tray puzzle's flush pieces (held by their knobs), a
 truss's cross pins (by their heads), a crate's items between its tall walls, a step
-stool's screws beside the table (built on its back edge to take its glides from below).
+stool with glides (built upside down to take them from below).
 A tray puzzle's rows still force their order: a piece cannot go in under the tab of the
 piece before it.
 """
@@ -31,7 +31,7 @@ def physical_order(assembly, up: str) -> list[str] | None:
 
 @pytest.mark.parametrize(("family", "n", "seed", "up"), [
     ("storage_box", 6, 1, "+z"), ("tray_puzzle", 6, 1, "+z"), ("truss", 5, 1, "+z"),
-    ("crate", 13, 0, "+z"), ("panel_kit", 10, 1, "+y")])
+    ("crate", 13, 0, "+z"), ("panel_kit", 10, 1, "-z")])
 def test_family_builds_with_the_gripper(family: str, n: int, seed: int, up: str) -> None:
     assembly = generate(family, n, seed)
     order = physical_order(assembly, up)

@@ -27,10 +27,11 @@ from zap.verify.gripper import LINK_OUTER, PALM_HALF
 
 CLEAR = 0.008  # fraction of the estimated diagonal kept between parts that do not mate
 
-#: A screw's head (a cap screw's) stands this far out of the face it rests on (mm): the 2F-85
-#: holds a screw by its head while driving it, with PAD_ENGAGE of pad on it and its fingertips
-#: short of the face by more than the contact tolerance; a 4 mm pan head leaves no such grasp.
-HEAD_LENGTH = 8.0
+#: A screw's head (a knurled thumb screw's) stands this far out of the face it rests on (mm):
+#: the 2F-85 holds a screw by its head while driving it, with PAD_ENGAGE of pad on it and its
+#: fingertips short of the face by more than the contact tolerance. A 4 mm pan head left no
+#: such grasp; an 8 mm head left too few of the sampled grasps (crate 14, seeds 0 and 2).
+HEAD_LENGTH = 12.0
 
 #: How far a rail's screws stand from the sides' front and back edges (mm): the 2F-85's
 #: linkage reaches LINK_OUTER (about 62 mm) from the closing line, plus a margin.

@@ -18,6 +18,7 @@ CLEAR = 0.008  # fraction of the estimated diagonal kept between parts that do n
 KNOB_RADIUS, KNOB_HEIGHT = 12.0, 22.0
 FINGER_ROOM = round(TIP_THICKNESS * 1e3 + 5.0)  # a fingertip's thickness and a margin (mm)
 HANDLE = (120.0, 20.0, 30.0)  # a carry handle's longest length, width (the grasp's), height
+PROUD = (20.0, 45.0)  # how far a storage box's items stand above its rim (mm)
 
 
 def grip_knob(x: float, y: float, z: float) -> Solid:
@@ -33,7 +34,6 @@ def carry_handle(z: float, length: float, width: float) -> Solid:
     along = min(HANDLE[0], 0.7 * max(length, width))
     half = (along / 2, HANDLE[1] / 2) if length >= width else (HANDLE[1] / 2, along / 2)
     return box((-half[0], -half[1], z), (half[0], half[1], z + HANDLE[2]))
-
 
 
 def storage_box(n: int, rng: np.random.Generator) -> Design:
@@ -67,7 +67,7 @@ def storage_box(n: int, rng: np.random.Generator) -> Design:
         x += span
         xs.append(x + panel / 2)
         x += panel
-    clear = CLEAR * float(np.linalg.norm([length, width, rim + 45.0]))
+    clear = CLEAR * float(np.linalg.norm([length, width, rim + PROUD[1]]))
     panels = [box((c - panel / 2, -inner_w / 2 - 3.0, floor), (c + panel / 2, inner_w / 2 + 3.0,
                                                                rim - clear)) for c in xs]
     for c in xs:  # grooves run to the rim so the dividers slide in from above
@@ -82,7 +82,7 @@ def storage_box(n: int, rng: np.random.Generator) -> Design:
             cy = -inner_w / 2 + (int(cell) % rows + 0.5) * py
             hw = 0.5 * float(rng.uniform(0.75, 1.0)) * (px - FINGER_ROOM)
             hd = 0.5 * float(rng.uniform(0.75, 1.0)) * (py - FINGER_ROOM)
-            top = rim + float(rng.uniform(20.0, 45.0))  # held above the rim
+            top = rim + float(rng.uniform(*PROUD))  # held above the rim
             tallest = max(tallest, top)
             if rng.random() < 0.5:
                 items.append((cylinder(min(hw, hd), (cx, cy, floor), top - floor), "canister"))
