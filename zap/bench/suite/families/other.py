@@ -105,7 +105,7 @@ def storage_box(n: int, rng: np.random.Generator) -> Design:
 
 #: A cross pin's head (clevis pin), outside the beam's face: a pin flush in its hole leaves
 #: the fingers nothing to hold, the head is what the gripper holds while pushing it in.
-PIN_HEAD_RADIUS, PIN_HEAD_LENGTH = 8.0, 10.0
+PIN_HEAD_RADIUS, PIN_HEAD_LENGTH = 8.0, 14.0
 
 
 def _headed(shank: Solid, x: float, y_face: float, z: float) -> Solid:
