@@ -101,3 +101,20 @@ def test_paired_comparison_counts_discordant_pairs_and_tests_them_exactly() -> N
     # exact two-sided binomial: P(X <= 1 or X >= 10 | n=11, 1/2) = 24/2048
     assert p.p_value == pytest.approx(24 / 2048)
     assert paired(ref, ref).p_value == 1.0
+
+
+def test_calls_per_part_by_tier_are_over_solved_cases_and_perception_losses_counted() -> None:
+    from zap.bench.report import calls_per_part
+
+    rows = [{"assembly": "a", "method": "ida", "tier": "hard", "success": True,
+             "verifier_calls": 40, "n_parts": 20},
+            {"assembly": "b", "method": "ida", "tier": "hard", "success": True,
+             "verifier_calls": 30, "n_parts": 10},
+            {"assembly": "c", "method": "ida", "tier": "hard", "success": False,
+             "verifier_calls": 400, "n_parts": 12},
+            {"assembly": "d", "method": "ida", "tier": "simple", "success": False,
+             "verifier_calls": 0, "n_parts": 4, "failure_kind": "perception"}]
+    table = calls_per_part(rows, ["ida"]).table
+    assert table.columns == ["method", "simple", "hard", "all", "perception failures"]
+    # hard: 40/20 = 2.0 and 30/10 = 3.0 solved (the 400-call failure is not a cost figure)
+    assert table.rows == [["ida", "-", "2.50 (2.90)", "2.50 (2.90)", "1"]]

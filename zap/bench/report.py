@@ -71,11 +71,15 @@ def summarise(rows: Iterable[dict[str, Any]], by: str) -> dict[tuple[str, str], 
     for key, items in groups.items():
         solved = [r for r in items if r.get("success")]
         calls = [r.get("verifier_calls", 0) for r in solved]
+        per_part = [r.get("verifier_calls", 0) / r["n_parts"] for r in solved if r.get("n_parts")]
         lo, hi = wilson(len(solved), len(items))
         out[key] = {
             "n": len(items), "solved": len(solved), "psr": 100.0 * len(solved) / len(items),
             "ci": (100 * lo, 100 * hi), "median_calls": median(calls) if calls else None,
             "p90_calls": percentile(calls, 90),
+            "median_calls_per_part": percentile(per_part, 50),
+            "p90_calls_per_part": percentile(per_part, 90),
+            "perception_failures": sum(1 for r in items if r.get("failure_kind") == "perception"),
             "median_proposer": percentile([r.get("proposer_calls", 0) for r in items], 50),
             "median_wall_s": percentile([r.get("wall_time_s", 0.0) for r in items], 50),
             "p90_wall_s": percentile([r.get("wall_time_s", 0.0) for r in items], 90),
@@ -246,6 +250,28 @@ def costs(rows: Sequence[dict[str, Any]], methods: Sequence[str]) -> Section:
         "and parsing only when the observation cache was cold."))
 
 
+def calls_per_part(rows: Sequence[dict[str, Any]], methods: Sequence[str]) -> Section:
+    """Verifier calls per part by tier: the search-guidance unit (a plan needs at least one
+    call per part), so tiers of different sizes compare; and the cases perception lost."""
+    tiers = _groups(rows, "tier")
+    by_tier = summarise(rows, "tier")
+
+    def cell(m: str, t: str) -> str:
+        s = by_tier.get((m, t))
+        if s is None or s["median_calls_per_part"] is None:
+            return "-"
+        return f"{s['median_calls_per_part']:.2f} ({s['p90_calls_per_part']:.2f})"
+
+    body = [[m] + [cell(m, t) for t in [*tiers, "all"]]
+            + [str(by_tier[(m, "all")]["perception_failures"]) if (m, "all") in by_tier else "-"]
+            for m in methods]
+    return Section("Verifier calls per part", table=Table(
+        ["method"] + tiers + ["all", "perception failures"], body,
+        "Median (90th percentile) of verifier calls divided by the assembly's parts, over solved "
+        "cases. Perception failures: cases whose observation found an instance with no twin part "
+        "or left a twin part unseen; they fail for every method alike."))
+
+
 def budget_section(rows: Sequence[dict[str, Any]], methods: Sequence[str]) -> Section:
     run_budget = min(int(r.get("budget", 400)) for r in rows)
     budgets = [b for b in TABLE_BUDGETS if b < run_budget] + [run_budget]
@@ -321,8 +347,8 @@ def write_report(rows: list[dict[str, Any]], out_dir: Path) -> dict[str, Path]:
     first = table1(enriched, methods)
     first.figures = [tier_fig, cat_fig]
     sections = [methods_section(methods), first, table2(enriched), costs(enriched, methods),
-                budget_section(enriched, methods), paired_section(enriched, methods),
-                errors_section(enriched)]
+                calls_per_part(enriched, methods), budget_section(enriched, methods),
+                paired_section(enriched, methods), errors_section(enriched)]
     shown = [s for s in sections if s is not None]
     budgets = sorted({int(r.get("budget", 400)) for r in rows})
     backends = sorted({str(r.get("vlm", "heuristic")) for r in rows})
