@@ -224,7 +224,9 @@ def test_plan_passes_the_verifier_options_through(board_dir, board_obs, tmp_path
                  str(board_obs), "--no-screws", "--penetration", "0.002",
                  "--cache-dir", str(cache)]) == 0
     key = VerifierConfig(screws=False, penetration_rel=0.002).cache_key()
-    assert [p.name.split("-")[-1] for p in (cache / "verify").iterdir()] == [f"{key}.json"]
+    # the relation and, beside it, the grasps: both under the options' key
+    names = sorted(p.name.split("-", 1)[1] for p in (cache / "verify").iterdir())
+    assert names == [f"{key}-grasps.json", f"{key}.json"]
 
 
 def test_every_model_and_verifier_command_takes_the_same_options() -> None:
