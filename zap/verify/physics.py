@@ -54,7 +54,7 @@ class Physics:
         self._grasp_orders: dict[tuple[str, str | None], list[int]] = {}
         self._grip_points: dict[str, np.ndarray] = {}
         self._grip_mask: dict[tuple[str, str, int], tuple[int, int]] = {}
-        self._corner_cache: dict[tuple[str, int], np.ndarray] = {}  # shrink: the touch tolerance
+        self._corner_cache: dict[tuple[str, int], np.ndarray] = {}
         self._envelopes: dict[tuple[str, int], np.ndarray] = {}
         self._hulls: dict[str, np.ndarray] = {}
         self._table_motion: dict[tuple[str, str, str, int], bool] = {}
@@ -199,10 +199,9 @@ class Physics:
         if near.any() and self._sweep_hits(grasp, grasp.boxes, motion, travel, points[near],
                                            shrink):
             return True
-        return self._edges_cross(part, n, motion, travel, fixed, shrink)
+        return self._edges_cross(part, n, motion, travel, fixed)
 
-    def _edges_cross(self, part: str, n: int, motion: Motion, travel: float, fixed,
-                     shrink: float) -> bool:
+    def _edges_cross(self, part: str, n: int, motion: Motion, travel: float, fixed) -> bool:
         """Do the gripper boxes' edges cross ``fixed``'s surface anywhere on the path?
 
         The sample test above misses material thinner than the sample spacing passing
@@ -210,7 +209,7 @@ class Physics:
         carcass); such material must cross a box edge, at a pose on the path or along a
         corner's trajectory between poses. One Embree query answers all the edges.
         """
-        corners = self._shrunk_corners(part, n, shrink)  # (boxes, 8, 3)
+        corners = self._shrunk_corners(part, n)  # (boxes, 8, 3)
         if len(corners) == 0:
             return False
         poses = self._path_samples(motion, travel)
@@ -224,11 +223,12 @@ class Physics:
         dirs = delta[keep] / lengths[keep, None]
         return bool(fixed.scene.any_hit(origins[keep], dirs, lengths[keep]).any())
 
-    def _shrunk_corners(self, part: str, n: int, shrink: float) -> np.ndarray:
-        """Corners (boxes, 8, 3) of grasp ``n``'s boxes shrunk by ``shrink``, assembly frame."""
+    def _shrunk_corners(self, part: str, n: int) -> np.ndarray:
+        """Corners (boxes, 8, 3) of grasp ``n``'s boxes in the assembly frame, shrunk by the
+        contact tolerance like every gripper test (touching is allowed)."""
         key = (part, n)
         if key not in self._corner_cache:
-            grasp = self.grasps(part)[n]
+            grasp, shrink = self.grasps(part)[n], self.v.contact_tolerance
             boxes = [Box(b.lo + shrink, b.hi - shrink) for b in grasp.boxes
                      if np.all(b.lo + shrink < b.hi - shrink)]
             local = np.array([b.corners() for b in boxes]).reshape(-1, 3)
