@@ -48,13 +48,19 @@ from zap.parser.schema import DossierSet, ImplicitManual, Relations
 from zap.planner import PlanBudget, plan
 from zap.verify import Motion, Verifier, VerifierConfig
 from zap.verify.cell import Orientation
+from zap.verify.grasp import antipodal_grasps
 
 REAL = Path(__file__).resolve().parents[2] / "shared" / "data" / "real"
 console = Console(width=220)
 
 
-def tower_assembly(parts: int) -> Assembly:
-    """A base plate with columns of 3 pegged plates on a grid: ``parts`` parts in all."""
+def tower_assembly(parts: int, distinct: bool = False) -> Assembly:
+    """A base plate with columns of 3 pegged plates on a grid: ``parts`` parts in all.
+
+    The plates of a column are copies of one another (translated), which the verifier's
+    per-shape grasp sharing exploits; ``distinct`` makes every plate 0.1 mm narrower than
+    the one before, so that no two parts are the same shape and nothing is shared.
+    """
     side = max(2, int(np.ceil(np.sqrt((parts - 1) / 3))))
     solids = {"0": mf.Manifold.cube([40.0 * side, 40.0 * side, 10.0])}
 
@@ -65,7 +71,8 @@ def tower_assembly(parts: int) -> Assembly:
         column, level = n // 3, n % 3
         x, y = 40.0 * (column % side) + 20, 40.0 * (column // side) + 20
         z = 10.0 + 12.0 * level
-        plate = mf.Manifold.cube([34.0, 34.0, 12.0]).translate([x - 17, y - 17, z])
+        half = 17.0 - (0.05 * n if distinct else 0.0)
+        plate = mf.Manifold.cube([2 * half, 2 * half, 12.0]).translate([x - half, y - half, z])
         plate = plate - peg(x, y, z - 0.01) + peg(x, y, z + 12.0)
         if level == 0:
             solids["0"] = solids["0"] + peg(x, y, 10.0)
@@ -76,7 +83,7 @@ def tower_assembly(parts: int) -> Assembly:
         tm = trimesh.Trimesh(np.asarray(mesh.vert_properties)[:, :3] * 1e-3,
                              np.asarray(mesh.tri_verts))
         parts_[pid] = Part(id=pid, mesh=tm, name=pid)
-    return Assembly(name=f"tower{parts}", parts=parts_)
+    return Assembly(name=f"tower{parts}{'-distinct' if distinct else ''}", parts=parts_)
 
 
 def random_queries(ids: list[str], count: int, seed: int) -> list[tuple[str, list[str]]]:
@@ -198,6 +205,11 @@ def physics_figures(asm: Assembly, order: list[str]) -> dict:
                  if v.contact(a, b)[0] <= v.contact_tolerance]
         patch_s = _timed(lambda: [ph.patches(a, b) for a, b in pairs])[0]
         grasp_pre_s = _timed(lambda: [ph.grasps(p) for p in asm.ids])[0]
+        config = v.config
+        each_s = _timed(lambda: [antipodal_grasps(v.parts.geometry(p), config.friction,
+                                                  v.contact_tolerance, config.seed)
+                                 for p in asm.ids])[0]
+        shapes = len({v.parts.shape_twin(p)[0] for p in asm.ids})
         stab: list[tuple[float, float]] = []
         stab_cold: list[tuple[float, float]] = []
         for runs, cold_groups in ((stab_cold, True), (stab, False)):
@@ -223,7 +235,8 @@ def physics_figures(asm: Assembly, order: list[str]) -> dict:
                             ("warm", warm))}
     return {"stab": med["stab"], "stab_cold": med["stab_cold"], "cold": med["cold"],
             "warm": med["warm"], "patch_s": patch_s,
-            "grasp_pre_s": grasp_pre_s, "patches": sum(len(ph.patches(a, b)) for a, b in pairs),
+            "grasp_pre_s": grasp_pre_s, "each_s": each_s, "shapes": shapes,
+            "patches": sum(len(ph.patches(a, b)) for a, b in pairs),
             "grasps": sum(len(ph.grasps(p)) for p in asm.ids) / len(asm)}
 
 
@@ -247,7 +260,8 @@ def plan_times(asm: Assembly) -> dict:
 def physics_table(cases: list[Assembly], orders: dict[str, list[str]]) -> None:
     table = Table(title="physical twin (same run): stability LP and grasp checks on plan prefixes")
     for col in ("assembly", "parts", "contact patches", "patch precompute s", "grasps/part",
-                "grasp precompute s", "stability ms wall / CPU", "stability ms, no group known",
+                "shapes", "grasp precompute s (per shape)", "same, every part",
+                "stability ms wall / CPU", "stability ms, no group known",
                 "grasp check ms cold masks",
                 "grasp check ms warm"):
         table.add_column(col, justify="right")
@@ -257,7 +271,8 @@ def physics_table(cases: list[Assembly], orders: dict[str, list[str]]) -> None:
             continue
         r = physics_figures(asm, order)
         table.add_row(asm.name, str(len(asm)), str(r["patches"]), f"{r['patch_s']:.2f}",
-                      f"{r['grasps']:.0f}", f"{r['grasp_pre_s']:.2f}",
+                      f"{r['grasps']:.0f}", str(r["shapes"]), f"{r['grasp_pre_s']:.2f}",
+                      f"{r['each_s']:.2f}",
                       "{:.1f} / {:.1f}".format(*r["stab"]), "{:.1f} / {:.1f}".format(*r["stab_cold"]),
                       "{:.0f} / {:.0f}".format(*r["cold"]),
                       "{:.2f} / {:.2f}".format(*r["warm"]))
@@ -290,7 +305,8 @@ def main() -> None:
     args = ap.parse_args()
     config = VerifierConfig().geometry_only()
     rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    cases = [tower_assembly(int(n)) for n in args.sizes.split(",") if n]
+    sizes = [int(n) for n in args.sizes.split(",") if n]
+    cases = [tower_assembly(n) for n in sizes] + [tower_assembly(max(sizes), distinct=True)]
     if not args.no_real and REAL.exists():
         wanted = set(args.real.split(",")) if args.real else None
         cases += [load_assembly(p) for p in sorted(REAL.iterdir()) if (p / "assembly.json").exists()

@@ -6,6 +6,8 @@ answers follow from statics and geometry alone.
 
 from __future__ import annotations
 
+import json
+
 import manifold3d as mf
 import numpy as np
 import pytest
@@ -261,3 +263,52 @@ def test_grasps_are_cached_on_disk_and_reload_to_the_same_verdicts(tmp_path):
     other = Verifier(asm, VerifierConfig(friction=0.3), cache_dir=tmp_path)
     other.physics.grasps("loose")
     assert other.physics._new_grasps  # another friction cone: not the cached grasps
+    stored = json.loads(first.physics.grasp_file.read_text())
+    first.physics.grasp_file.write_text(json.dumps({**stored, "grasp_format": 1}))
+    older = Verifier(asm, VerifierConfig(), cache_dir=tmp_path)
+    older.physics.grasps("loose")
+    assert older.physics._new_grasps  # grasps an older sampler cached are not reused
+
+
+def test_a_no_grasp_verdict_names_blockers_that_meet_every_grasps_blockers(tmp_path):
+    # A cube boxed in by four walls 3 mm away: each grasp is in the way of some walls. The
+    # verdict's blockers must meet the full set of blockers of every grasp (a nogood the
+    # planner may trust), found by asking every grasp of every placed part here.
+    plate = box([-80, -80, -10], [80, 80, 0])
+    cube = box([-5, -5, 0], [5, 5, 10])
+    walls = {"east": box([8, -20, 0], [14, 20, 20]), "west": box([-14, -20, 0], [-8, 20, 20]),
+             "north": box([-8, 8, 0], [8, 14, 20]), "south": box([-8, -14, 0], [8, -8, 20])}
+    post = box([50, 50, 0], [60, 60, 40])
+    asm = assembly("boxed", plate=plate, cube=cube, post=post, **walls)
+    v = Verifier(asm, VerifierConfig(stability=False), cache_dir=tmp_path)
+    placed = ["plate", "post", *walls]
+    verdict = v.check("cube", placed, base="plate")
+    assert verdict.reason == Reason.NO_GRASP
+    assert verdict.blockers and "post" not in verdict.blockers  # the plate blocks from below
+    up = Orientation("+z")
+    for k in range(len(v.relation.motions("cube"))):
+        if any(v.relation.bits("cube", j) >> k & 1 for j in placed):
+            continue  # the motion itself is blocked: its blockers are the relation's
+        below = v.physics.grip_below_table("cube", k, "plate", up)
+        for n in range(len(v.physics.grasps("cube"))):
+            if not below >> n & 1:
+                every = {j for j in placed if v.physics._grip_blocked("cube", j, k, n)}
+                assert every & verdict.blockers, (k, n, every)
+
+
+def test_identical_parts_share_their_grasps_moved_and_a_turned_copy_does_not(tmp_path):
+    plate = box([-80, -80, -10], [80, 80, 0])
+    bracket = box([0, 0, 0], [30, 10, 10]) + box([0, 0, 10], [10, 10, 30])  # an L, not symmetric
+    asm = assembly("pair", plate=plate, a=bracket.translate([-60, -40, 0]),
+                   b=bracket.translate([20, 30, 0]),
+                   turned=bracket.rotate([0, 0, 90]).translate([50, -50, 0]))
+    # A copy written in single precision (as STL stores it) is still the same shape.
+    asm.parts["b"].mesh.vertices = asm.parts["b"].mesh.vertices.astype(np.float32).astype(float)
+    v = Verifier(asm, VerifierConfig(stability=False), cache_dir=tmp_path)
+    owner, offset = v.parts.shape_twin("b")
+    assert owner == "a" and np.allclose(offset, [0.080, 0.070, 0.0], atol=1e-6)
+    assert v.parts.shape_twin("turned")[0] == "turned" and v.parts.shape_twin("plate")[0] == "plate"
+    shared = v.physics.grasps("b")
+    assert [g.center.tolist() for g in shared] == \
+        [(g.center + offset).tolist() for g in v.physics.grasps("a")]
+    assert v.check("b", ["plate"], base="plate").grasp is not None

@@ -17,8 +17,8 @@ from zap.assembly.repaircache import default_cache_dir  # the one cache folder o
 
 __all__ = ["FORMAT", "cache_path", "default_cache_dir", "load", "save"]
 
-#: Bump when the sweep, search or grasp sampling changes, so that what older code computed
-#: is not reused.
+#: Bump when the sweep or search changes, so that what older code computed is not reused
+#: (the grasps carry their own :data:`zap.verify.grasp.GRASP_FORMAT`).
 FORMAT = 4
 
 

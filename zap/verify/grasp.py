@@ -30,12 +30,18 @@ from zap.verify.gripper import (
 from zap.verify.raycast import EPS
 from zap.verify.sweep import PartGeometry
 
+#: Bump when grasp sampling changes, so that grasps older code cached are not reused.
+GRASP_FORMAT = 2
 #: Contact samples tried per part, approach directions per contact pair, grasps kept per part.
 SEED_CONTACTS = 300
 APPROACHES = 8
 MAX_GRASPS = 96
-#: Own surface samples the self-collision test uses, at most.
+#: Own surface points the self-collision test uses, at most, and the spacing (m) its area
+#: samples are thinned to: every gripper box is 19 mm thick or more, so material inside one
+#: shows many points at this spacing, and denser points only cost time (a third of a
+#: physical plan's on small parts, benchmarks/verifier.py).
 SELF_POINTS = 4000
+SELF_SPACING = 0.002
 #: Narrowest jaw opening accepted (metres): thinner features are not held reliably.
 MIN_WIDTH = 0.002
 #: Seeds on the convex hull (flat-pad contacts) and how near the part's material must be
@@ -65,7 +71,7 @@ class Grasp:
         return np.column_stack([x, np.cross(z, x), z])
 
     @cached_property
-    def boxes(self) -> list[Box]:
+    def boxes(self) -> tuple[Box, ...]:
         """The gripper's boxes at this grasp's opening (gripper frame)."""
         return gripper_boxes(self.width)
 
@@ -77,6 +83,11 @@ class Grasp:
     def to_local(self, points: np.ndarray) -> np.ndarray:
         """Assembly-frame points in this grasp's gripper frame."""
         return (np.asarray(points) - self.center) @ self.frame
+
+    def translated(self, offset: np.ndarray) -> Grasp:
+        """The same grasp of a copy of the part moved by ``offset`` (assembly frame)."""
+        return Grasp(self.center + np.asarray(offset, dtype=float), self.closing_axis,
+                     self.approach, self.width)
 
     def to_row(self) -> list[float]:
         """Full precision (the disk cache: a reloaded grasp gives the very same verdicts)."""
@@ -151,38 +162,45 @@ def antipodal_grasps(geom: PartGeometry, friction: float, clearance: float,
     order = np.argsort(near_com, kind="stable")
     pair, approaches, near_com = pair[order], approaches[order], near_com[order]
     approach_index, depth_index = approach_index[order], depth_index[order]
-    # The part's own samples for the self-check, thinned like the placed parts' (gripper.py).
-    own = samples.points[::max(1, int(np.ceil(len(samples) / SELF_POINTS)))]
+    own = _self_points(geom)
 
-    verdicts: dict[int, np.ndarray] = {}
     shifts: dict[int, np.ndarray] = {}
 
-    def holds_clear(c: int) -> bool:
-        """The gripper of candidate ``c`` cuts nothing of the part it holds (all approaches
-        and depths of its contact pair are tested at once, the first time one is asked)."""
-        k = int(pair[c])
-        if k not in verdicts:
-            basis = np.column_stack([closings[k], e1[k], e2[k]])
-            local = own @ basis - centres[k] @ basis
-            width = float(widths[k])
-            boxes = gripper_boxes(width)
-            flush = _flush_tips(local, width, phis, max(clearance, TOUCH))
-            deepest = -fingertip_reach(width)
-            shifts[k] = np.array([np.full(len(phis), deepest), flush])
-            verdicts[k] = np.array([approaches_clear(local[:, 0], local[:, 1], local[:, 2], phis,
-                                                     boxes, clearance, z_offset=-shift)
-                                    for shift in shifts[k]])
-        return bool(verdicts[k][depth_index[c], approach_index[c]])
+    def holds_clear(k: int) -> np.ndarray:
+        """Which candidates of contact pair ``k`` (in candidate order) have a gripper that
+        cuts nothing of the part it holds: all approaches and depths are tested at once."""
+        basis = np.column_stack([closings[k], e1[k], e2[k]])
+        local = own @ basis - centres[k] @ basis
+        width = float(widths[k])
+        flush = _flush_tips(local, width, phis, max(clearance, TOUCH))
+        shifts[k] = np.array([np.full(len(phis), -fingertip_reach(width)), flush])
+        clear = approaches_clear(local[:, 0], local[:, 1], local[:, 2], np.tile(phis, DEPTHS),
+                                 gripper_boxes(width), clearance,
+                                 z_offset=-shifts[k].ravel()).reshape(DEPTHS, -1)
+        members = np.flatnonzero(pair == k)
+        return clear[depth_index[members], approach_index[members]]
 
     size = float(np.ptp(centres, axis=0).max()) or 1.0
     keys = np.hstack([centres[pair] / size, approaches, 0.5 * closings[pair],
                       0.5 * depth_index[:, None] / max(depths - 1, 1)])
-    chosen = _spread(keys, MAX_GRASPS, holds_clear)
+    chosen = _spread(keys, MAX_GRASPS, pair, holds_clear)
     found = [(float(near_com[c]),
               Grasp(centres[pair[c]]
                     + shifts[int(pair[c])][depth_index[c], approach_index[c]] * approaches[c],
                     closings[pair[c]], approaches[c], float(widths[pair[c]]))) for c in chosen]
     return [g for _, g in sorted(found, key=lambda t: t[0])]
+
+
+def _self_points(geom: PartGeometry) -> np.ndarray:
+    """The part's own points for the self-check: its vertices (they catch sharp features)
+    and its area samples thinned to one per :data:`SELF_SPACING` cell, at most
+    :data:`SELF_POINTS` in all (evenly strided beyond that, like the placed parts')."""
+    corners = len(geom.mesh.vertices)
+    area = geom.samples.points[corners:]
+    cells = np.floor(area / SELF_SPACING).astype(np.int64)
+    _, first = np.unique(cells, axis=0, return_index=True)
+    points = np.vstack([geom.samples.points[:corners], area[np.sort(first)]])
+    return points[::max(1, int(np.ceil(len(points) / SELF_POINTS)))]
 
 
 def _flush_tips(local: np.ndarray, width: float, phis: np.ndarray, touch: float) -> np.ndarray:
@@ -261,27 +279,32 @@ def _distinct_pairs(centres: np.ndarray, closings: np.ndarray, widths: np.ndarra
     return valid[kept]
 
 
-def _spread(keys: np.ndarray, limit: int, acceptable) -> list[int]:
+def _spread(keys: np.ndarray, limit: int, groups: np.ndarray, judge) -> list[int]:
     """At most ``limit`` acceptable candidates spread over the part and the approach directions.
 
     Farthest-point selection from the first candidate (the caller sorts them, nearest
     the centre of mass first): which grasps the placed parts will block is unknown
     here, so the kept ones should differ as much as possible (not be 48 variants of the
-    best one). ``acceptable`` (the self-collision test, the costly part) is asked only
-    of the candidates the selection reaches; a refused one is struck out, so the result
-    is the farthest-point selection over the acceptable candidates alone.
+    best one). ``judge(g)`` (the self-collision test, the costly part) says which
+    candidates of group ``g`` (a contact pair; ``groups`` per candidate) are acceptable,
+    in candidate order; it is asked only of the groups the selection reaches, and their
+    refused candidates are struck out at once, so the result is the farthest-point
+    selection over the acceptable candidates alone.
     """
     alive = np.ones(len(keys), dtype=bool)
+    judged = np.zeros(len(keys), dtype=bool)
     dist = np.full(len(keys), np.inf)
     chosen: list[int] = []
-    first = True
     while len(chosen) < limit and alive.any():
-        nxt = int(np.flatnonzero(alive)[0]) if first else int(np.argmax(np.where(alive, dist,
-                                                                                  -1.0)))
+        nxt = (int(np.flatnonzero(alive)[0]) if not chosen
+               else int(np.argmax(np.where(alive, dist, -1.0))))
+        if not judged[nxt]:
+            members = np.flatnonzero(groups == groups[nxt])
+            judged[members] = True
+            alive[members[~judge(int(groups[nxt]))]] = False
+            if not alive[nxt]:
+                continue
         alive[nxt] = False
-        if not acceptable(nxt):
-            continue
-        first = False
         chosen.append(nxt)
         dist = np.minimum(dist, np.linalg.norm(keys - keys[nxt], axis=1))
     return chosen

@@ -24,7 +24,9 @@ fingers point along +z, the palm lies at negative z), y = z x x.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -58,6 +60,10 @@ PALM_HALF = (0.0425, 0.0375)
 PALM_Z = (-0.1478, -0.0550)
 
 
+#: Which corner of a box takes the high end on each axis (x slowest, z fastest).
+CORNER_PICK = np.array([[i, j, k] for i in (0, 1) for j in (0, 1) for k in (0, 1)], dtype=bool)
+
+
 @dataclass(frozen=True)
 class Box:
     """Axis-aligned box in the gripper frame."""
@@ -66,9 +72,8 @@ class Box:
     hi: np.ndarray
 
     def corners(self) -> np.ndarray:
-        return np.array([[(self.lo, self.hi)[i][0], (self.lo, self.hi)[j][1],
-                          (self.lo, self.hi)[k][2]]
-                         for i in (0, 1) for j in (0, 1) for k in (0, 1)])
+        """(8, 3): corner ``4 i + 2 j + k`` takes hi on x if i, on y if j, on z if k."""
+        return np.where(CORNER_PICK, self.hi, self.lo)
 
 
 def pad_contact(width: float) -> tuple[float, float]:
@@ -91,8 +96,11 @@ def fingertip_front(width: float) -> float:
     return pad_contact(width)[1] + TIP_TOP + MARGIN
 
 
-def gripper_boxes(width: float) -> list[Box]:
-    """Fingertips, fingers, linkage and palm at jaw opening ``width`` (pad faces at +-width/2)."""
+@lru_cache(maxsize=4096)
+def gripper_boxes(width: float) -> tuple[Box, ...]:
+    """Fingertips, fingers, linkage and palm at jaw opening ``width`` (pad faces at +-width/2).
+
+    Cached: a contact pair's grasps share one opening, and a part asks for it per grasp."""
     half, zp = pad_contact(width)
     m = MARGIN
     # (x from the centre line: inner, outer), half width along y, (z low, z high)
@@ -110,10 +118,10 @@ def gripper_boxes(width: float) -> list[Box]:
             boxes.append(Box(np.array([x[0], -hy, z0]), np.array([x[1], hy, z1])))
     boxes.append(Box(np.array([-PALM_HALF[0] - m, -PALM_HALF[1] - m, PALM_Z[0] - m]),
                      np.array([PALM_HALF[0] + m, PALM_HALF[1] + m, PALM_Z[1] + m])))
-    return boxes
+    return tuple(boxes)
 
 
-def swept_hits(local: np.ndarray, step: np.ndarray, boxes: list[Box], shrink: float) -> np.ndarray:
+def swept_hits(local: np.ndarray, step: np.ndarray, boxes: Sequence[Box], shrink: float) -> np.ndarray:
     """Mask of points (gripper frame) whose segment ``p + t * step``, t in [0, 1], meets a box.
 
     The slab test, vectorised over points; boxes are shrunk by ``shrink`` so that
@@ -138,7 +146,7 @@ def swept_hits(local: np.ndarray, step: np.ndarray, boxes: list[Box], shrink: fl
     return hit
 
 
-def any_point_in_boxes(local: np.ndarray, boxes: list[Box], shrink: float) -> bool:
+def any_point_in_boxes(local: np.ndarray, boxes: Sequence[Box], shrink: float) -> bool:
     """Is any gripper-frame point strictly inside a (shrunk) box? Axis by axis on the points
     still in question, so the usual answer (few points near the gripper) costs little."""
     for box in boxes:
@@ -154,7 +162,7 @@ def any_point_in_boxes(local: np.ndarray, boxes: list[Box], shrink: float) -> bo
 
 
 def approaches_clear(along: np.ndarray, u1: np.ndarray, u2: np.ndarray, phis: np.ndarray,
-                     boxes: list[Box], shrink: float,
+                     boxes: Sequence[Box], shrink: float,
                      z_offset: np.ndarray | None = None) -> np.ndarray:
     """For each approach angle, is no point strictly inside a (shrunk) box?
 
@@ -167,22 +175,23 @@ def approaches_clear(along: np.ndarray, u1: np.ndarray, u2: np.ndarray, phis: np
     ``z_offset`` (per approach) moves the points along z, i.e. the gripper back along its
     approach by that much.
     """
-    clear = np.ones(len(phis), dtype=bool)
+    lo = np.array([box.lo for box in boxes]) + shrink  # (boxes, 3)
+    hi = np.array([box.hi for box in boxes]) - shrink
     c, s = np.cos(phis)[:, None], np.sin(phis)[:, None]
     offset = np.zeros((len(phis), 1)) if z_offset is None else np.asarray(z_offset)[:, None]
     # Turning about x keeps a point's distance to the x axis, so a point farther than
     # that from every box at every approach is skipped (the palm, for small parts).
     radius = np.sqrt(u1**2 + u2**2)
-    reach_lo, reach_hi = float(offset.min()), float(offset.max())
-    for box in boxes:
-        lo, hi = box.lo + shrink, box.hi - shrink
-        z_span = (lo[2] - reach_hi, hi[2] - reach_lo)
-        nearest = float(np.hypot(np.clip(0.0, lo[1], hi[1]), np.clip(0.0, *z_span)))
-        slab = (along > lo[0]) & (along < hi[0]) & (radius >= nearest)
-        if not slab.any():
-            continue
-        a, b = u1[slab][None, :], u2[slab][None, :]
-        z = c * a + s * b + offset
-        y = s * a - c * b
-        clear &= ~np.any((y > lo[1]) & (y < hi[1]) & (z > lo[2]) & (z < hi[2]), axis=1)
-    return clear
+    z_lo, z_hi = lo[:, 2] - float(offset.max()), hi[:, 2] - float(offset.min())
+    nearest = np.hypot(np.clip(0.0, lo[:, 1], hi[:, 1]), np.clip(0.0, z_lo, z_hi))
+    # All boxes at once (one pass over the points, not one per box): the (box, point)
+    # pairs still in question, then every approach of each.
+    box, point = np.nonzero((along > lo[:, :1]) & (along < hi[:, :1])
+                            & (radius >= nearest[:, None]))
+    if len(point) == 0:
+        return np.ones(len(phis), dtype=bool)
+    a, b = u1[point][None, :], u2[point][None, :]
+    z = c * a + s * b + offset
+    y = s * a - c * b
+    inside = (y > lo[box, 1]) & (y < hi[box, 1]) & (z > lo[box, 2]) & (z < hi[box, 2])
+    return ~inside.any(axis=1)

@@ -8,6 +8,8 @@ surface samples lie); this object answers them once per part or pair.
 from __future__ import annotations
 
 import numpy as np
+import trimesh
+from scipy.spatial import cKDTree
 
 from zap.assembly import Assembly, contact_graph
 from zap.ids import natural_key
@@ -17,6 +19,28 @@ from zap.verify.sweep import PartGeometry, blocks
 
 #: A pair's contact: (distance, initial penetration) in the assembled state, metres.
 Contact = tuple[float, float]
+#: Share of the contact tolerance within which two parts' vertices and triangle centres
+#: must coincide, after a translation, to count as the same shape (meshes written in single
+#: precision differ by some 1e-9 m between copies).
+SAME_SHAPE_SHARE = 0.01
+
+
+def translation_between(a: trimesh.Trimesh, b: trimesh.Trimesh, tolerance: float) -> np.ndarray | None:
+    """The translation taking mesh ``a`` onto mesh ``b`` if they are the same triangles up to
+    one (a row of identical screws, a stack of identical plates), else None. Copies meshed
+    differently are not recognised, which costs only the sharing."""
+    if len(a.vertices) != len(b.vertices) or len(a.faces) != len(b.faces):
+        return None
+    offset = np.asarray(b.bounds[0], dtype=float) - np.asarray(a.bounds[0], dtype=float)
+    if np.abs(np.asarray(b.extents) - np.asarray(a.extents)).max() > tolerance:
+        return None
+    for here, there in ((a.vertices, b.vertices), (a.triangles_center, b.triangles_center)):
+        moved = np.asarray(here, dtype=float) + offset
+        there = np.asarray(there, dtype=float)
+        if (cKDTree(there).query(moved)[0].max() > tolerance
+                or cKDTree(moved).query(there)[0].max() > tolerance):
+            return None
+    return offset
 
 
 class SampledParts:
@@ -34,6 +58,7 @@ class SampledParts:
         self.contact_builds = 0
         self.sweeps = 0
         self._geometry: dict[str, PartGeometry] = {}
+        self._shape_twins: dict[str, tuple[str, np.ndarray]] | None = None
 
     def geometry(self, pid: str) -> PartGeometry:
         if pid not in self._geometry:
@@ -42,6 +67,27 @@ class SampledParts:
                 pid, self.assembly.parts[pid].mesh, spacing, self.config.min_samples,
                 self.config.max_samples, self.config.seed)
         return self._geometry[pid]
+
+    def shape_twin(self, pid: str) -> tuple[str, np.ndarray]:
+        """The part whose per-shape results (grasps) ``pid`` shares, and the translation from
+        it to ``pid``: the first part, in natural id order, that is ``pid``'s shape up to a
+        translation (:func:`translation_between`); a fixed choice, so what is shared never
+        depends on the order of the queries."""
+        if self._shape_twins is None:
+            self._shape_twins = {}
+            owners: list[str] = []
+            tolerance = SAME_SHAPE_SHARE * self.contact_tolerance
+            for part in sorted(self.assembly.parts, key=natural_key):
+                mesh = self.assembly.parts[part].mesh
+                for owner in owners:
+                    offset = translation_between(self.assembly.parts[owner].mesh, mesh, tolerance)
+                    if offset is not None:
+                        self._shape_twins[part] = (owner, offset)
+                        break
+                else:
+                    owners.append(part)
+                    self._shape_twins[part] = (part, np.zeros(3))
+        return self._shape_twins[pid]
 
     def contact_map(self) -> dict[frozenset[str], Contact]:
         if self.contacts is None:

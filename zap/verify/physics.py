@@ -11,6 +11,7 @@ is a property of the resulting set and is not monotone. See docs/verifier.md,
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -19,7 +20,7 @@ from scipy.spatial import cKDTree
 from zap.ids import natural_key
 from zap.verify import cache
 from zap.verify.cell import Orientation, Table
-from zap.verify.grasp import Grasp, antipodal_grasps
+from zap.verify.grasp import GRASP_FORMAT, Grasp, antipodal_grasps
 from zap.verify.gripper import Box, any_point_in_boxes, swept_hits
 from zap.verify.motions import Motion, box_corners, box_overlap_interval, screw_clear_travel
 from zap.verify.stability import Body, ContactPatch, StabilityModel, contact_patch
@@ -123,11 +124,17 @@ class Physics:
 
     def grasps(self, part: str) -> list[Grasp]:
         """The part's grasps: from the disk cache when a run before computed them (the
-        precompute is most of a physical plan's cost), else computed (seeded, so the same)."""
+        precompute is most of a physical plan's cost), else computed (seeded, so the same)
+        once per shape: a part the same as another up to a translation takes that part's
+        grasps, moved (a grasp is a property of the shape; eight identical screws cost one)."""
         if part not in self._grasps:
             stored = self._stored_grasps().get(part)
+            owner, offset = self.v.parts.shape_twin(part)
             if stored is not None:
                 self._grasps[part] = [Grasp.from_row(row) for row in stored]
+            elif owner != part:
+                self._grasps[part] = [g.translated(offset) for g in self.grasps(owner)]
+                self._new_grasps = True
             else:
                 self._grasps[part] = antipodal_grasps(self.v.parts.geometry(part),
                                                       self.config.friction,
@@ -138,7 +145,8 @@ class Physics:
     def _stored_grasps(self) -> dict[str, list[list[float]]]:
         if self._disk_grasps is None:
             data = cache.load(self.grasp_file, self.v.digest, self.config.cache_key())
-            rows = data.get("grasps") if data else None
+            current = data is not None and data.get("grasp_format") == GRASP_FORMAT
+            rows = data.get("grasps") if current else None
             self._disk_grasps = rows if isinstance(rows, dict) else {}
         return self._disk_grasps
 
@@ -149,7 +157,7 @@ class Physics:
         rows = {**self._stored_grasps(),
                 **{p: [g.to_row() for g in gs] for p, gs in self._grasps.items()}}
         cache.save(self.grasp_file, {"digest": self.v.digest, "config": self.config.cache_key(),
-                                     "grasps": rows})
+                                     "grasp_format": GRASP_FORMAT, "grasps": rows})
         self._disk_grasps, self._new_grasps = rows, False
         return True
 
@@ -159,15 +167,6 @@ class Physics:
             stride = max(1, int(np.ceil(len(pts) / GRIP_POINTS)))
             self._grip_points[part] = pts[::stride]
         return self._grip_points[part]
-
-    def grip_blocked_by(self, part: str, other: str, k: int) -> int:
-        """Bitmask of ``part``'s grasps whose gripper, riding along motion ``k``, cuts ``other``.
-
-        Swept until both the part and the gripper have left ``other``'s box, so the
-        answer depends on the pair only (monotone in the placed set).
-        """
-        return sum(1 << n for n in range(len(self.grasps(part)))
-                   if self._grip_blocked(part, other, k, n))
 
     def _grip_blocked(self, part: str, other: str, k: int, n: int) -> bool:
         """Does grasp ``n`` of ``part``, riding along motion ``k``, cut ``other``? Answered per
@@ -262,7 +261,7 @@ class Physics:
         span = box_overlap_interval(box, fixed.bounds, motion.r, margin)
         return None if span is None else span[1] + margin
 
-    def _sweep_hits(self, grasp: Grasp, boxes: list[Box], motion: Motion, travel: float,
+    def _sweep_hits(self, grasp: Grasp, boxes: Sequence[Box], motion: Motion, travel: float,
                     points: np.ndarray, shrink: float) -> bool:
         if not motion.is_screw:
             # Relative to the gripper, the fixed points move by -travel * r.
@@ -281,39 +280,54 @@ class Physics:
             motion = self.v.relation.motions(part)[k]
             s = self._path_samples(motion, self._full_travel(part, motion))
             table = self.table(base, orientation)
+            grasps = self.grasps(part)
             mask = 0
-            for n, grasp in enumerate(self.grasps(part)):
-                moved = motion.positions(grasp.corners, s).reshape(-1, 3)
-                if table.depth_below(moved) > self.v.penetration_tolerance:
-                    mask |= 1 << n
+            if grasps:  # every grasp's corners at every pose in one call
+                corners = np.stack([g.corners for g in grasps])  # (grasps, corners, 3)
+                moved = motion.positions(corners.reshape(-1, 3), s).reshape(len(s), len(grasps),
+                                                                            -1, 3)
+                depth = table.height - table.orientation.heights(moved)
+                below = (depth > self.v.penetration_tolerance).any(axis=(0, 2))
+                mask = sum(1 << int(n) for n in np.flatnonzero(below))
             self._table_grip[key] = mask
         return self._table_grip[key]
 
     def choose_grasp(self, part: str, placed: frozenset[str], free: list[int], base: str,
                      orientation: Orientation | None) -> tuple[int, Grasp] | None:
         """The first free motion (in the caller's preference order) with a clear grasp, and
-        its first clear grasp (nearest the centre of mass first).
+        its first clear grasp (most from above, then nearest the centre of mass).
 
-        Grasp by grasp: the usual answer is that one of the first grasps is clear, so
-        asking each grasp of every placed part (all pair masks cold) would do most of the
-        work for nothing.
+        Grasp by grasp, and for each grasp the placed parts one by one until one is in the
+        way: the usual answer is that one of the first grasps is clear, so asking each
+        grasp of every placed part (all pair masks cold) would do most of the work for
+        nothing. A part found in the way is asked first of the next grasp (a wall beside
+        the part blocks most of its grasps), which also leaves :meth:`grasp_blockers` a
+        small set to report.
         """
         started = time.perf_counter()
         self.grasp_checks += 1
         try:
             grasps = self.grasps(part)
-            others = sorted(placed, key=natural_key)
+            others = self._nearest_first(part, placed)
             for k in free:
                 bad = (self.grip_below_table(part, k, base, orientation)
                        if orientation is not None and self.config.table else 0)
                 for n in self._grasp_order(part, orientation):
                     if bad >> n & 1:
                         continue
-                    if not any(self._grip_blocked(part, j, k, n) for j in others):
+                    hit = next((j for j in others if self._grip_blocked(part, j, k, n)), None)
+                    if hit is None:
                         return k, grasps[n]
+                    others.remove(hit)
+                    others.insert(0, hit)
             return None
         finally:
             self.grasp_seconds += time.perf_counter() - started
+
+    def _nearest_first(self, part: str, placed: frozenset[str]) -> list[str]:
+        """Placed parts nearest ``part`` in the assembled state first: the likeliest to be in
+        its gripper's way (distance from the contact graph, which the check has built)."""
+        return sorted(placed, key=lambda j: (self.v.parts.contact(part, j)[0], natural_key(j)))
 
     def _grasp_order(self, part: str, orientation: Orientation | None) -> list[int]:
         """The part's grasps, those whose gripper comes most from above in the cell first
@@ -335,17 +349,35 @@ class Physics:
 
     def grasp_blockers(self, part: str, placed: frozenset[str], free: list[int], base: str,
                        orientation: Orientation | None) -> list[frozenset[str]]:
-        """For every (free motion, grasp) not already ruled out by the table, the placed parts
-        in the gripper's way: the sets a no_grasp verdict's blockers must hit."""
-        sets = []
+        """For every (free motion, grasp) not already ruled out by the table, placed parts
+        known to be in the gripper's way: the sets a no_grasp verdict's blockers must hit.
+
+        Each set holds what the pair masks already know (after :meth:`choose_grasp` failed,
+        at least one blocker of every grasp), else the first blocker found nearest first.
+        A set may miss true blockers, never hold a false one, so a hitting set of these sets
+        meets every grasp's true blockers: the verdict stays sound (removing none of its
+        blockers frees a grasp), at a cost of sometimes naming more parts than the fewest.
+        Asking every grasp of every placed part instead cost a 30-part plan a third of its
+        physics time (benchmarks/verifier.py).
+        """
+        others = self._nearest_first(part, placed)
+        cases = []
         for k in free:
             table_bad = (self.grip_below_table(part, k, base, orientation)
                          if orientation is not None and self.config.table else 0)
-            masks = {j: self.grip_blocked_by(part, j, k) for j in placed}
-            for n in range(len(self.grasps(part))):
-                if not table_bad >> n & 1:
-                    sets.append(frozenset(j for j, m in masks.items() if m >> n & 1))
-        return sets
+            cases += [(k, n) for n in range(len(self.grasps(part))) if not table_bad >> n & 1]
+        suspects: list[str] = []
+        for k, n in cases:
+            if not any(self._known_blocked(part, j, k, n) for j in suspects):
+                hit = next((j for j in others if self._grip_blocked(part, j, k, n)), None)
+                if hit is not None:
+                    suspects.append(hit)
+        return [frozenset(j for j in suspects if self._grip_blocked(part, j, k, n))
+                for k, n in cases]
+
+    def _known_blocked(self, part: str, other: str, k: int, n: int) -> bool:
+        known, bad = self._grip_mask.get((part, other, k), (0, 0))
+        return bool((known & bad) >> n & 1)
 
     # ----- stability ------------------------------------------------------------------
 
