@@ -76,6 +76,8 @@ def test_parser_and_planner_never_read_meshes(path: Path) -> None:
 
 
 def test_the_verdict_vocabulary_is_plain_data() -> None:
-    """The planner may import ``zap.verify.verdict`` only because it imports no zap module."""
+    """The planner may import ``zap.verify.verdict`` only because it imports no zap module
+    beyond the bottom layers the planner itself uses (errors, ids: no geometry)."""
     path = PACKAGE / "verify" / "verdict.py"
-    assert not [n for n in imported_modules(path) if n.startswith("zap")]
+    assert not [n for n in imported_modules(path)
+                if n.startswith("zap") and n not in ("zap.errors", "zap.ids")]

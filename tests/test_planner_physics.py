@@ -16,7 +16,7 @@ from zap.parser.schema import DossierSet, ImplicitManual, Relations
 from zap.pipeline.revalidate import revalidate
 from zap.planner import plan
 from zap.verify import Verifier, VerifierConfig
-from zap.verify.verdict import Reason
+from zap.verify.verdict import Reason, blockers_in_any_cell
 
 
 def blind(asm) -> DossierSet:
@@ -84,3 +84,34 @@ def test_a_table_is_built_upside_down(tmp_path):
     assert all(s["grasp"] is not None and s["insert_direction"][2] > 0.99
                for s in data["sequence"])  # each leg comes down onto the flipped top
     assert revalidate(data, v, list(asm.parts)).valid
+
+
+@pytest.mark.slow
+def test_what_does_not_depend_on_the_cell_is_learned_once_for_every_cell(tmp_path):
+    # The upside-down table with a cap on one leg's foot: upright, the cap floats against the
+    # top and the legs pass below the table (the cell is dead); flipped, the search must not
+    # ask the twin again whether the cap touches the top: contact knows no cell.
+    top = box([-60, -40, 100], [60, 40, 110])
+    legs = {}
+    for n, (x, y) in enumerate([(-50, -30), (40, -30), (-50, 20), (40, 20)]):
+        leg = box([x, y, 0], [x + 10, y + 10, 105])
+        top = top - leg
+        legs[f"leg{n}"] = leg
+    cap = box([-52, -32, -4], [-38, -18, 0])  # under leg0's foot
+    asm = assembly("capped", top=top, cap=cap, **legs)
+    v = Verifier(asm, VerifierConfig(), cache_dir=tmp_path)
+    result = plan(blind(asm), v, base="top", proposer=IdOrder())
+    assert result.success and result.orientation["up"] == "-z"
+    asked = [(e["part"], e["reason"]) for e in verdicts(result) if not e.get("known")]
+    assert asked.count(("cap", "floating")) == 1
+    reused = [e for e in verdicts(result) if e.get("known") and e["part"] == "cap"]
+    assert reused and reused[0]["reason"] == "floating"
+
+
+def test_a_blocked_verdict_holds_in_every_cell_only_with_the_table_motions_hit_too():
+    # '+z' is blocked by the cap; '-z' by the foot and, in this cell, the table; sideways
+    # by the top. The cell's blockers may skip the foot (the table blocks '-z' here); in
+    # another orientation only the foot does, so the nogood for every cell must name it.
+    blocked_by = {"+z": {"cap"}, "-z": {"foot", "table"}, "+x": {"top"}, "-x": {"top", "cap"}}
+    assert blockers_in_any_cell(blocked_by) == {"cap", "foot", "top"}
+    assert blockers_in_any_cell({"+z": {"cap"}, "-z": {"table"}}) is None  # the table alone

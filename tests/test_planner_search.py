@@ -40,6 +40,7 @@ class Verdict:
     insert_direction: tuple[float, float, float] | None = None
     screw: None = None
     path: list = field(default_factory=list)
+    blocked_by: dict = field(default_factory=dict)
 
     def to_json(self) -> dict:
         return {"feasible": self.feasible, "reason": self.reason, "blockers": sorted(self.blockers)}

@@ -25,7 +25,13 @@ Beyond the paper (each in :class:`SearchOptions`, so the gain can be measured):
   of the learned partial order (a part waits for the parts it was learned to follow),
   and parts whose learned blocker signature the placed set covers are ``at_risk``.
 * ``reuse_verdicts`` — a verdict the run already has for (part, placed set) is not
-  asked again (no verifier call is spent: the twin is deterministic).
+  asked again (no verifier call is spent: the twin is deterministic). Two kinds of
+  verdict also answer for other sets and for every cell, since they do not involve the
+  table, the grasp or gravity: a part ``floating`` against a set touches none of its
+  members, so it floats against any set of parts it was ever found floating against (in
+  any cell), and a part ``blocked`` by a set with the table
+  aside (:func:`~zap.verify.verdict.blockers_in_any_cell`) is a nogood under every base
+  and orientation, not only the cell that found it.
 * ``restarts`` — :func:`zap.planner.entry.plan` splits the budget into Luby-length
   runs over the ranked bases (:mod:`zap.planner.restarts`); this search keeps what it
   learned between runs.
@@ -50,7 +56,7 @@ from zap.planner.proposal import (
     complete_ranking,
 )
 from zap.planner.protocols import VerdictLike, VerifierLike
-from zap.verify.verdict import Reason
+from zap.verify.verdict import Reason, blockers_in_any_cell
 
 
 @dataclass(frozen=True)
@@ -169,6 +175,12 @@ class Search:
         self.precedence = precedence if precedence is not None else PrecedenceFacts()
         self.scope = GLOBAL  # where table-dependent facts hold: the current (base, orientation)
         self.known: dict[tuple[str, frozenset[str], str | None, str | None], VerdictLike] = {}
+        #: part -> the parts it was found to touch none of (floating verdicts, any cell),
+        #: with one of those verdicts
+        self.untouched: dict[str, tuple[frozenset[str], VerdictLike]] = {}
+        #: nogoods from blocked verdicts that hold in every cell (physics on: per-cell
+        #: nogoods are in ``self.nogoods``)
+        self.cell_free_nogoods: list[tuple[frozenset[str], str]] = []
 
     def enter(self, base: str, orientation: str | None) -> None:
         """Search from ``base`` in ``orientation`` (None: the verifier ignores the cell)."""
@@ -316,7 +328,7 @@ class Search:
 
     def _verify(self, node: _Node, part: str) -> VerdictLike:
         key = (part, node.placed, self.base, self.orientation)
-        verdict = self.known.get(key) if self.options.reuse_verdicts else None
+        verdict = self._known_verdict(key) if self.options.reuse_verdicts else None
         if verdict is not None:
             self.history.record("verify", node=node.id, part=part, call=self.meter.verifier_calls,
                                 feasible=verdict.feasible, reason=verdict.reason, known=True,
@@ -325,7 +337,7 @@ class Search:
         self.meter.spend_verifier_call()
         verdict = check(self.verifier, part, node.placed, self.base, self.orientation)
         if self.options.reuse_verdicts:
-            self.known[key] = verdict
+            self._remember(key, verdict)
         blockers = frozenset(verdict.blockers) & node.placed
         reason = Reason(verdict.reason)
         self.proposer.observe(part, node.placed, verdict.feasible, reason, blockers)
@@ -340,6 +352,28 @@ class Search:
             if fact is not None:
                 self.history.record("learned", node=node.id, **fact.to_json())
         return verdict
+
+    def _known_verdict(self, key: tuple[str, frozenset[str], str | None, str | None]
+                       ) -> VerdictLike | None:
+        """A verdict already in hand for (part, placed set, cell): asked before, or the part
+        touches none of the set (each member was in a set it floated against, any cell)."""
+        if key in self.known:
+            return self.known[key]
+        untouched, verdict = self.untouched.get(key[0], (frozenset(), None))
+        return verdict if verdict is not None and key[1] <= untouched else None
+
+    def _remember(self, key: tuple[str, frozenset[str], str | None, str | None],
+                  verdict: VerdictLike) -> None:
+        part, placed = key[0], key[1]
+        self.known[key] = verdict
+        reason = Reason(verdict.reason)
+        if reason is Reason.FLOATING:
+            untouched = self.untouched.get(part, (frozenset(), verdict))[0]
+            self.untouched[part] = (untouched | placed, verdict)
+        elif reason is Reason.BLOCKED and self.orientation is not None:
+            blockers = blockers_in_any_cell(verdict.blocked_by)
+            if blockers is not None:
+                self.cell_free_nogoods.append((blockers & placed, part))
 
     def _next_candidate(self, node: _Node) -> str | None:
         """Advance the node's cursor past children already known to be dead."""
@@ -360,7 +394,7 @@ class Search:
         return None
 
     def _nogood_for(self, placed: frozenset[str]) -> tuple[frozenset[str], str] | None:
-        for blockers, part in self.nogoods:
+        for blockers, part in (*self.nogoods, *self.cell_free_nogoods):
             if part not in placed and blockers <= placed:
                 return blockers, part
         return None

@@ -15,9 +15,11 @@ from typing import Any
 from zap.errors import ZapError
 from zap.planner.ida import SearchOptions
 
-#: issue 17's guidance: learned precedence, early dead-end checks, verdict reuse, restarts
-#: over (base, orientation) cells
-GUIDED = SearchOptions(dead_end_check=True, learn_order=True, reuse_verdicts=True, restarts=True)
+#: issue 17's guidance: learned precedence, verdict reuse, restarts over (base, orientation)
+#: cells. Not the early dead-end check: with the physical twin its checks of at-risk parts
+#: cost more calls than the dead ends they found (Hard tier, median calls per part 4.73
+#: with it, 3.82 without, every tier's cases solved as well or better; docs/planner.md).
+GUIDED = SearchOptions(learn_order=True, reuse_verdicts=True, restarts=True)
 
 
 class Loop(StrEnum):
@@ -71,9 +73,9 @@ class Method:
 
 
 METHODS: dict[str, Method] = {m.name: m for m in (
-    Method("ida", "IDA with backjumping and memo, guided by learned precedence, verdict reuse, "
-           "dead-end checks and Luby restarts over (base, orientation) cells; heuristic or VLM "
-           "proposer (the default)", search=GUIDED),
+    Method("ida", "IDA with backjumping and memo, guided by learned precedence, verdict reuse "
+           "and Luby restarts over (base, orientation) cells; heuristic or VLM proposer (the "
+           "default)", search=GUIDED),
     Method("ida-r1", "round 1's ida: backjumping and memo, no learned guidance"),
     Method("ida-paper", "Algorithm 1 exactly as the paper states it (chronological backtracking)",
            search=SearchOptions(backjump=False, memo=False)),

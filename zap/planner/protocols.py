@@ -10,7 +10,7 @@ check (:mod:`zap.bench.suite.solvability`) all take a ``VerifierLike``.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from typing import Any, Protocol, runtime_checkable
 
 from zap.verify.verdict import Reason
@@ -45,6 +45,9 @@ class VerdictLike(Protocol):
 
     @property
     def blockers(self) -> frozenset[str]: ...
+
+    @property
+    def blocked_by(self) -> Mapping[str, Iterable[str]]: ...  # per insertion tried: who is in its way
 
     @property
     def path(self) -> Sequence[Sequence[float]]: ...

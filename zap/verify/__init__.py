@@ -11,7 +11,7 @@ see ``docs/verifier.md`` for the exact semantics.
 
 from zap.verify.config import VerifierConfig
 from zap.verify.motions import Motion
-from zap.verify.verdict import Reason, Screw, Verdict
-from zap.verify.verifier import Verifier, minimal_hitting_set
+from zap.verify.verdict import Reason, Screw, Verdict, minimal_hitting_set
+from zap.verify.verifier import Verifier
 
 __all__ = ["Motion", "Reason", "Screw", "Verdict", "Verifier", "VerifierConfig", "minimal_hitting_set"]

@@ -6,9 +6,12 @@ vocabulary (:class:`Reason`) from here.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import Any
+
+from zap.ids import natural_key
 
 Vec3 = tuple[float, float, float]
 
@@ -99,3 +102,41 @@ class Verdict:
             "moving": sorted(self.moving),
             "orientation": self.orientation,
         }
+
+
+def minimal_hitting_set(sets: list[frozenset[str]]) -> frozenset[str]:
+    """An inclusion-minimal set meeting every set: greedy cover, then drop what is redundant."""
+    chosen: list[str] = []
+    uncovered = [s for s in sets if s]
+    while uncovered:
+        counts: dict[str, int] = {}
+        for s in uncovered:
+            for x in s:
+                counts[x] = counts.get(x, 0) + 1
+        pick = max(sorted(counts, key=natural_key), key=lambda x: counts[x])
+        chosen.append(pick)
+        uncovered = [s for s in uncovered if pick not in s]
+    for x in list(chosen):
+        rest = set(chosen) - {x}
+        if all(s & rest for s in sets if s):
+            chosen.remove(x)
+    return frozenset(chosen)
+
+
+#: The pseudo-part ``blocked_by`` names where the table is in an insertion's way.
+TABLE = "table"
+
+
+def blockers_in_any_cell(blocked_by: Mapping[str, Any]) -> frozenset[str] | None:
+    """For a ``blocked`` verdict: placed parts that block every insertion tried by
+    themselves, the table aside, so that the part stays blocked while they are placed
+    whatever the clamped base and the orientation (the blocking relation knows no cell).
+
+    ``blockers`` may leave out the insertions the table rules out in the verdict's
+    cell, which another orientation frees of the table. None when some insertion has no
+    part in its way (only the table): then nothing holds in every cell.
+    """
+    sets = [frozenset(parts) - {TABLE} for parts in blocked_by.values()]
+    if not sets or not all(sets):
+        return None
+    return minimal_hitting_set(sets)

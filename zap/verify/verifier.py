@@ -31,7 +31,7 @@ from zap.verify.parts import SampledParts
 from zap.verify.physics import Physics
 from zap.verify.relation import BlockingRelation
 from zap.verify.sweep import penetration_depth
-from zap.verify.verdict import Reason, Screw, Verdict
+from zap.verify.verdict import TABLE, Reason, Screw, Verdict, minimal_hitting_set
 
 #: How far past the placed parts' box the approach pose of a path starts (x contact tolerance).
 APPROACH_MARGIN = 4.0
@@ -213,7 +213,7 @@ class Verifier:
         if orientation is not None and self.config.table:
             under = {k for k in tried if self.physics.motion_below_table(part, k, base, orientation)}
             for k in under:
-                blocked_by[keys[k]] = blocked_by[keys[k]] | {"table"}
+                blocked_by[keys[k]] = blocked_by[keys[k]] | {TABLE}
         clear = [k for k in tried if not combined >> k & 1]
         free = [k for k in clear if k not in under]
         if not free:
@@ -294,22 +294,3 @@ class Verifier:
         if pid not in self.assembly.parts:
             self.assembly.part(pid)  # raises the ZapError listing the known ids
         return pid
-
-
-def minimal_hitting_set(sets: list[frozenset[str]]) -> frozenset[str]:
-    """An inclusion-minimal set meeting every set: greedy cover, then drop what is redundant."""
-    chosen: list[str] = []
-    uncovered = [s for s in sets if s]
-    while uncovered:
-        counts: dict[str, int] = {}
-        for s in uncovered:
-            for x in s:
-                counts[x] = counts.get(x, 0) + 1
-        pick = max(sorted(counts, key=natural_key), key=lambda x: counts[x])
-        chosen.append(pick)
-        uncovered = [s for s in uncovered if pick not in s]
-    for x in list(chosen):
-        rest = set(chosen) - {x}
-        if all(s & rest for s in sets if s):
-            chosen.remove(x)
-    return frozenset(chosen)
