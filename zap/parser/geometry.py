@@ -23,6 +23,7 @@ from zap.parser.carve import CameraCrop, Grid, carve
 COARSE_CELLS = 40  # voxels along the largest extent for the box search
 FINE_CELLS = 112  # voxels along the largest extent of the part-frame grid
 MAX_FINE_VOXELS = 900_000  # cap per part; thin plates stay fine, cubes coarsen a little
+THIN_CELLS = 4  # voxels across the thinnest extent, at least (within the cap)
 TIE = 0.03
 
 
@@ -129,14 +130,26 @@ def measure(
     tol_c = 0.55 * depth_step + coarse.pitch
     occ_c, _ = carve(views, coarse, tol_c, floor_z, lift=2 * tol_c)
     solid = coarse.centres()[occ_c.ravel()]
-    if len(solid) < 4:
+    # A part lying flat that is thinner than the coarse table slab (a 29 mm table top
+    # 0.9 m long: coarse voxels of 30 mm, a 61 mm slab) has no coarse layer above the
+    # slab to copy its footprint from, and carves to a few stray voxels with a wrong frame;
+    # its fused points (the top view sees the whole footprint) give the frame instead.
+    height = float(points[:, 2].max() - (floor_z if floor_z is not None else points[:, 2].min()))
+    flat = len(solid) < 4 or height < 2 * tol_c + coarse.pitch
+    if flat:
         solid = points
     axes, _ = _frame(solid)
 
     local = solid @ axes.T
-    lo_l = local.min(axis=0) - 2 * coarse.pitch
-    hi_l = local.max(axis=0) + 2 * coarse.pitch
-    fine = _grid(lo_l, hi_l, axes.T, FINE_CELLS, MAX_FINE_VOXELS)
+    pad = (2 * depth_step + 0.002) if flat else 2 * coarse.pitch
+    lo_l, hi_l = local.min(axis=0) - pad, local.max(axis=0) + pad
+    # At least THIN_CELLS voxels across the part's thinnest extent (a 6 mm back panel
+    # 0.87 m long is thinner than one voxel of 112 along its length, and the table slab
+    # then swallows it whole), within the voxel cap.
+    thin = float(np.ptp(local, axis=0).min())
+    cells = FINE_CELLS if thin <= 0 else max(
+        FINE_CELLS, int(np.ceil(float((hi_l - lo_l).max()) * THIN_CELLS / thin)))
+    fine = _grid(lo_l, hi_l, axes.T, cells, MAX_FINE_VOXELS)
     tol = 0.55 * depth_step + 0.5 * fine.pitch
     occ, seen = carve(views, fine, tol, floor_z, lift=max(2 * tol, 0.002))
     # Voxels that no camera can prove empty (behind the part from every view, or

@@ -19,7 +19,7 @@ from typing import Any
 from zap.assembly import Assembly
 from zap.errors import ZapError, writable_folder
 from zap.parser import parse
-from zap.parser.schema import DOSSIERS_FORMAT, DossierSet
+from zap.parser.schema import DOSSIERS_FORMAT, PARSER_REVISION, DossierSet
 from zap.perception import ObservationSet, ObserveConfig, observe, read_registration
 from zap.perception.registration_file import FILE as REGISTRATION_FILE
 from zap.pipeline.gif import render_sequence_gif
@@ -93,8 +93,9 @@ def dossiers_for(obs_dir: Path, obs: ObservationSet, backend: Any, images: bool,
     name = "".join(c if c.isalnum() else "_" for c in backend.spec)
     digest = (obs_dir / "mesh_digest.txt").read_text().strip()[:12]
     kind = ("img" if images else "noimg") if with_dossiers else "ids"
-    version = DOSSIERS_FORMAT.rsplit("/", 1)[-1]  # dossiers of an older format are parsed again
-    cache = obs_dir / f"dossiers-v{version}-{name}-{kind}-{digest}.json"
+    # dossiers of an older format, or parsed by an older parser revision, are parsed again
+    version = DOSSIERS_FORMAT.rsplit("/", 1)[-1]
+    cache = obs_dir / f"dossiers-v{version}r{PARSER_REVISION}-{name}-{kind}-{digest}.json"
     if cache.exists():
         return DossierSet.model_validate_json(cache.read_text())
     calls_before = backend.log.calls

@@ -234,6 +234,8 @@ class Search:
                                         PlacedStep(cand, verdict, proposal), base))
             elif Reason(verdict.reason).monotone and self.options.backjump:
                 self._backjump(stack, cand, verdict.blockers)
+            elif Reason(verdict.reason) is Reason.FLOATING and self.options.learn_order:
+                self._defer_twins(node, cand)
         where = f" built with {orientation} up" if orientation else ""
         return SearchOutcome(False, base, [], self._failure(
             FailureKind.EXHAUSTED, f"every branch from base {base}{where} is a dead end"),
@@ -374,6 +376,21 @@ class Search:
             blockers = blockers_in_any_cell(verdict.blocked_by)
             if blockers is not None:
                 self.cell_free_nogoods.append((blockers & placed, part))
+
+    def _defer_twins(self, node: _Node, part: str) -> None:
+        """``part`` floated here: its identical twins (the dossiers' duplicate groups) go to
+        the end of this state's untried candidates. A row of identical pins ranks as one
+        block, and the first that touches nothing placed says the others probably do not
+        either (they are tried still, after the rest: they sit elsewhere)."""
+        twins = self.precedence.duplicates.get(part, frozenset()) - {part}
+        rest = (node.ranking or [])[node.cursor:]
+        later = [p for p in rest if p.part in twins]
+        if not later or len(later) == len(rest):
+            return
+        node.ranking = ((node.ranking or [])[: node.cursor]
+                        + [p for p in rest if p.part not in twins] + later)
+        self.history.record("defer", node=node.id, part=part,
+                            twins=sorted(p.part for p in later))
 
     def _next_candidate(self, node: _Node) -> str | None:
         """Advance the node's cursor past children already known to be dead."""
