@@ -70,8 +70,15 @@ def test_luby_and_ruler_schedules() -> None:
     assert [luby(i) for i in range(15)] == [1, 1, 2, 1, 1, 2, 4, 1, 1, 2, 1, 1, 2, 4, 8]
     assert [ruler(i) for i in range(8)] == [0, 1, 0, 2, 0, 1, 0, 3]
     cells = [("a", None), ("b", None), ("c", "+z")]
-    assert [next_run(i, cells[:2], 10).label for i in range(4)] == ["a", "b", "a", "b"]
-    assert next_run(3, cells, 10).label == "c@+z" and next_run(6, cells, 10).limit == 40
+    assert [next_run(i, cells[:2], 10, {}).label for i in range(4)] == ["a", "b", "a", "b"]
+    assert next_run(3, cells, 10, {}).label == "c@+z" and next_run(6, cells, 10, {}).limit == 40
+    # Two levels: the base by the ruler over bases, then its orientation by the ruler over
+    # the runs that base has had (a second base's fifth orientation is not starved).
+    ups = [(b, u) for b in "ab" for u in ("+z", "-z", "+x", "-x", "+y")]
+    bases = [next_run(i, ups, 10, {}).cell[0] for i in range(8)]
+    assert bases == ["a", "b", "a", "b", "a", "b", "a", "b"]
+    assert [next_run(1, ups, 10, {"b": k}).label for k in range(4)] == \
+        ["b@+z", "b@-z", "b@+z", "b@+x"]
 
 
 @dataclass

@@ -8,12 +8,17 @@ slice lets the search reach the base that works.
 
 Run i (from 0) gets ``unit * luby(i)`` verifier calls (1, 1, 2, 1, 1, 2, 4, ...: Luby,
 Sinclair & Zuckerman's universal schedule, within a log factor of the best fixed
-cutoff) and the cell ``live[ruler(i)]`` (0, 1, 0, 2, 0, 1, 0, 3, ...: the best-ranked
-cell gets every second run, the next every fourth, ...), where ``live`` is the ranked
-list of (base, orientation) cells — bases in rank order, each with its orientations in
-the verifier's order — whose tree is not yet proved dead. A run ends once it has spent
+cutoff). Its cell is chosen on two levels by the ruler sequence (0, 1, 0, 2, 0, 1, 0, 3,
+...: the first gets every second turn, the next every fourth, ...): the base
+``bases[ruler(i)]`` among the bases in rank order that have a live cell, then that base's
+orientation ``ups[ruler(k)]`` among its live cells in the verifier's order, k counting the
+runs this base has had. A (base, orientation) cell is live while its tree is not proved
+dead. Two levels, not one ranked list of cells, because with the physical twin each base
+has six orientations: in one list base-major, the second base's fifth orientation (a step
+stool built on its side frame, on its side) sits eighth and gets one run in 256; here it
+gets one in 4 x (a few, as the orientations before it die). A run ends once it has spent
 its slice without reaching a deeper state (see ``Search.ida``); when a cell's tree is
-proved dead the schedule starts over (i = 0) on the cells left.
+proved dead the schedule starts over (i = 0, and k = 0 for its base) on the cells left.
 """
 
 from __future__ import annotations
@@ -63,9 +68,14 @@ class RestartRun:
         return base if up is None else f"{base}@{up}"
 
 
-def next_run(index: int, live: list[Cell], unit: int) -> RestartRun:
-    """The ``index``-th run over the live cells (ranked best first)."""
-    return RestartRun(index, live[min(ruler(index), len(live) - 1)], unit * luby(index))
+def next_run(index: int, live: list[Cell], unit: int, turns: dict[str, int]) -> RestartRun:
+    """The ``index``-th run over the live cells (ranked best first), ``turns`` the runs each
+    base has had since its last dead cell (the second level of the schedule)."""
+    bases = list(dict.fromkeys(base for base, _ in live))
+    base = bases[min(ruler(index), len(bases) - 1)]
+    cells = [cell for cell in live if cell[0] == base]
+    cell = cells[min(ruler(turns.get(base, 0)), len(cells) - 1)]
+    return RestartRun(index, cell, unit * luby(index))
 
 
 def run_with_restarts(search: Search, cells: list[Cell], unit: int, history: HistoryLog,
@@ -79,11 +89,13 @@ def run_with_restarts(search: Search, cells: list[Cell], unit: int, history: His
     """
     live = list(cells)
     index = number = 0  # position in the schedule, runs made
+    turns: dict[str, int] = {}  # runs per base since its last dead cell
     seen: set[Cell] = set()
     outcome = SearchOutcome(False, live[0][0], [], None)
     while live:
-        run = next_run(index, live, unit)
+        run = next_run(index, live, unit, turns)
         base, up = run.cell
+        turns[base] = turns.get(base, 0) + 1
         if base not in tried:
             tried.append(base)
         if run.cell not in seen:
@@ -110,7 +122,7 @@ def run_with_restarts(search: Search, cells: list[Cell], unit: int, history: His
             # the schedule starts over on the remaining cells, so that the best of them,
             # not the second best, gets the next run
             live.remove(run.cell)
-            index = 0
+            index, turns[base] = 0, 0
         else:
             index += 1
         number += 1
