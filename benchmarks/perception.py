@@ -6,6 +6,7 @@ rotation and translation errors) per family and size.
     .venv/bin/python benchmarks/perception.py --survey [--families bookcase,chest] [--seeds 2] [--clean]
     .venv/bin/python benchmarks/perception.py --real-parts [--clean]   # per part, the real assets
     .venv/bin/python benchmarks/perception.py --whole-suite LOG.jsonl [--clean] [--stride 3]
+    .venv/bin/python benchmarks/perception.py --folders DIR,DIR,...   # built assemblies, noise on/off
 
 Observations are rendered with the D435-like noise model (``DepthNoise()``, 8 frames per camera,
 filtered) unless ``--clean``.
@@ -45,9 +46,10 @@ from zap.perception import (
     segment,
     stage,
 )
-from zap.perception.metrics import cluster_majority, segmentation_metrics
+from zap.perception.metrics import cluster_majority, miou_by_view, segmentation_metrics
 from zap.perception.pipeline import identify
 from zap.perception.registration_score import registration_report
+from zap.perception.segment import in_frame
 from zap.perception.staging import MAX_HULL_FACES, support_hull
 from zap.perception.synthetic import primitive_assembly
 
@@ -93,7 +95,7 @@ def full_observe(assembly: Assembly, config: ObserveConfig) -> tuple[float, floa
 
 
 def quality_row(table: Table, name: str, r: dict) -> None:
-    m = r["miou"]
+    m = miou_by_view(r["miou"])
     table.add_row(name, str(r["parts"]), str(r["clusters"]), f"{m['front']:.3f}",
                   f"{m['side']:.3f}", f"{m['top']:.3f}", f"{r['miou_mean']:.3f}",
                   str(r["merged"]), str(r["split"]), str(r["missed"]), str(r["assoc_errors"]))
@@ -295,6 +297,19 @@ def suite_scene_row(slot, noise: bool) -> dict:
         assembly = generate(slot.family, slot.n_parts, slot.seed)
     except (ValueError, ZapError) as exc:
         return {**row, "generate_error": str(exc).splitlines()[0]}
+    return {**row, **scene_figures(assembly, noise)}
+
+
+def farthest_range(rig, bounds: np.ndarray) -> float:
+    """The farthest any camera sees the layout's floor: what its noise is worst at."""
+    xs, ys = (np.linspace(bounds[0, k], bounds[1, k], 25) for k in (0, 1))
+    floor = np.array([[x, y, bounds[0, 2]] for x in xs for y in ys])
+    return max(float(np.linalg.norm(floor[in_frame(c, floor)] - c.position, axis=1).max(initial=0.0))
+               for c in rig.cameras.values())
+
+
+def scene_figures(assembly: Assembly, noise: bool) -> dict:
+    """Observe one assembly; every figure the whole-suite table needs, and its times."""
     config = ObserveConfig(render=RenderConfig(noise=DepthNoise() if noise else None))
     with tempfile.TemporaryDirectory() as tmp:
         start, cpu = time.perf_counter(), time.process_time()
@@ -304,10 +319,11 @@ def suite_scene_row(slot, noise: bool) -> dict:
     instances = [i for i in assoc["instances"] if i["truth"] is not None]
     staged = stage(assembly, config.staging)  # the same layout observe() made: its size and cameras
     rig = default_rig(staged.bounds, config.rig)
-    centre = staged.bounds.mean(axis=0)
-    return {**row, "wall_s": round(wall, 2), "cpu_s": round(cpu, 2), "load": os.getloadavg()[0],
+    return {"wall_s": round(wall, 2), "cpu_s": round(cpu, 2), "load": os.getloadavg()[0],
             "layout_m": float(np.ptp(staged.bounds[:, :2], axis=0).max()),
-            "camera_m": max(float(np.linalg.norm(c.position - centre)) for c in rig.cameras.values()),
+            "camera_m": max(float(np.linalg.norm(c.position - staged.bounds.mean(axis=0)))
+                            for c in rig.cameras.values()),
+            "range_m": farthest_range(rig, staged.bounds), "cameras": len(rig.cameras),
             "thinnest_mm": 1000 * min(float(p.mesh.extents[2]) for p in staged.parts),
             "cut_mm": 1000 * seg["height_threshold_m"], "voxel_mm": 1000 * seg["voxel_m"],
             "parts": seg["parts"],
@@ -317,6 +333,27 @@ def suite_scene_row(slot, noise: bool) -> dict:
             "correct": sum(bool(i["correct_id"]) for i in instances),
             "add_s_rel": [i["add_s_rel"] for i in instances if i["correct_id"]],
             "failed": bool(assoc["errors"] or seg["merged"] or seg["split"] or seg["missed"])}
+
+
+def section_folders(folders: list[Path]) -> None:
+    """Assembly folders (a built suite's slots), observed with noise on and off."""
+    table = Table(title="assembly folders, noise on / off")
+    for col in ("assembly", "parts", "layout m", "cameras", "farthest range m", "noise", "observe s",
+                "identity", "ADD-S/d median", "result"):
+        table.add_column(col, justify="right")
+    for folder in folders:
+        assembly = load_assembly(folder)
+        for noise in (True, False):
+            r = scene_figures(assembly, noise)
+            bad = [f"{r[k]} {k.split('_')[0]}" for k in ("missed", "merged", "split", "unmatched",
+                                                          "unseen_parts", "wrong_id") if r[k]]
+            table.add_row(assembly.name, str(r["parts"]), f"{r['layout_m']:.2f}", str(r["cameras"]),
+                          f"{r['range_m']:.2f}", "on" if noise else "off", f"{r['wall_s']:.1f}",
+                          f"{r['identity_accuracy']:.3f}",
+                          f"{np.median(r['add_s_rel']):.3f}" if r["add_s_rel"] else "-",
+                          ", ".join(bad) or "ok")
+            console.print(f"  {assembly.name} noise {'on' if noise else 'off'}: {', '.join(bad) or 'ok'}")
+    console.print(table)
 
 
 def size_table(rows: list[dict], logged: list[dict]) -> None:
@@ -509,6 +546,8 @@ def main() -> None:
                         help="only the per-part registration table of the real assemblies")
     parser.add_argument("--whole-suite", default=None, metavar="LOG",
                         help="observe the suite's planned slots; one JSON line per scene in LOG (resumes)")
+    parser.add_argument("--folders", default=None, metavar="DIRS",
+                        help="observe these assembly folders (comma-separated), noise on and off")
     parser.add_argument("--suite-seed", type=int, default=0, help="whole suite: plan_suite's seed")
     parser.add_argument("--markdown", action="store_true",
                         help="whole suite: print the per-scene table of LOG (noise on and off) and stop")
@@ -521,6 +560,9 @@ def main() -> None:
     args = parser.parse_args()
     if args.whole_suite and args.markdown:
         suite_markdown(Path(args.whole_suite))
+        return
+    if args.folders:
+        section_folders([Path(f) for f in args.folders.split(",")])
         return
     if args.whole_suite:
         section_whole_suite(args.suite_seed, not args.clean, Path(args.whole_suite), args.stride)

@@ -21,6 +21,7 @@ from zap.perception import (
     observe,
     observe_capture,
 )
+from zap.perception.metrics import miou_by_view
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -77,8 +78,8 @@ def run(args: argparse.Namespace) -> int:
     line = f"{obs.assembly_name}: {len(obs.parts)} instances"
     if seg.get("ground_truth"):
         assoc = seg["association"]
-        line += (f", mIoU {seg['miou_mean']:.3f} (front {seg['miou']['front']:.3f}, side "
-                 f"{seg['miou']['side']:.3f}, top {seg['miou']['top']:.3f}), merged "
+        per_view = ", ".join(f"{v} {m:.3f}" for v, m in miou_by_view(seg["miou"]).items())
+        line += (f", mIoU {seg['miou_mean']:.3f} ({per_view}), merged "
                  f"{seg['merged']}, split {seg['split']}, missed {seg['missed']}, association "
                  f"errors {assoc['errors']}, identity accuracy {assoc['identity_accuracy']:.3f}, "
                  f"pose recall (ADD-S < 0.1 d) {assoc['pose_recall']:.3f}")

@@ -9,7 +9,7 @@ from zap.perception.camera import VIEWS, Camera, CameraRig, RigConfig, default_r
 from zap.perception.capture import Capture, is_capture, load_real_capture
 from zap.perception.depth_filter import DepthFilterConfig, filter_depth
 from zap.perception.observations import FORMAT, ObservationSet, PartObservation, ViewCrop
-from zap.perception.pipeline import ObserveConfig, observe, observe_capture
+from zap.perception.pipeline import OBSERVE_VERSION, ObserveConfig, observe, observe_capture
 from zap.perception.register import RegisterConfig, Registration, register
 from zap.perception.registration_file import (
     RegisteredInstance,
@@ -22,6 +22,7 @@ from zap.perception.staging import StagedPart, StagedScene, StagingConfig, stage
 
 __all__ = [
     "FORMAT",
+    "OBSERVE_VERSION",
     "VIEWS",
     "Camera",
     "CameraRig",

@@ -104,6 +104,12 @@ class Camera:
 class RigConfig:
     """Where the twin's three cameras stand: elevation above the table per view (degrees).
 
+    A view whose camera would see part of the layout from beyond ``max_range`` is taken
+    from several poses instead (:func:`view_tiles`), as a camera on the arm or on a rail
+    does: the layout is cut into equal tiles along x and y, each framed from the view's
+    direction by a camera of its own, named ``view-1``, ``view-2``, ... A D435's noise
+    grows as the square of the range, so this keeps it bounded whatever the layout's size.
+
     Front stays low, side higher and top nearly overhead, so the views differ in
     height as the paper's rig does and a part hidden in one is seen by another.
     The 615 px focal length at 640x480 matches a D435 colour stream. With ``portrait``
@@ -117,6 +123,8 @@ class RigConfig:
         default_factory=lambda: {"front": 30.0, "side": 50.0, "top": 82.0})
     margin: float = 0.06  # fraction of the image kept free around the layout
     portrait: bool = True
+    max_range: float | None = 1.6  # metres from a camera to its box's farthest corner; None: one pose
+    max_tiles: int = 8  # per axis of the layout
 
 
 PORTRAIT_GAIN = 0.95  # portrait only when it stands at least 5 % closer: a camera's usual mount otherwise
@@ -153,6 +161,48 @@ def fit_camera(view: str, bounds: np.ndarray, config: RigConfig) -> Camera:
     centre = bounds.mean(axis=0)
     gain = np.linalg.norm(portrait.position - centre) / np.linalg.norm(landscape.position - centre)
     return portrait if gain < PORTRAIT_GAIN else landscape
+
+
+def tile_grid(bounds: np.ndarray, nx: int, ny: int) -> list[np.ndarray]:
+    """The box cut into ``nx`` x ``ny`` equal boxes in plan (2x3 arrays), row by row along x."""
+    xs = np.linspace(bounds[0, 0], bounds[1, 0], nx + 1)
+    ys = np.linspace(bounds[0, 1], bounds[1, 1], ny + 1)
+    return [np.array([[xs[i], ys[j], bounds[0, 2]], [xs[i + 1], ys[j + 1], bounds[1, 2]]])
+            for j in range(ny) for i in range(nx)]
+
+
+def reach(camera: Camera, bounds: np.ndarray) -> float:
+    """Distance from the camera to the farthest floor corner of the box it frames: the range
+    of the noisiest depth it measures there."""
+    corners = np.array([[x, y, bounds[0, 2]] for x in bounds[:, 0] for y in bounds[:, 1]])
+    return float(np.linalg.norm(corners - camera.position, axis=1).max())
+
+
+def view_tiles(view: str, bounds: np.ndarray, config: RigConfig) -> dict[str, Camera]:
+    """The cameras of one view: one when it sees the whole box within ``max_range``, else the
+    fewest equal tiles (ties: the nearer) whose cameras each see their own tile within it.
+
+    Tiles of one box are the same size, so one trial camera per grid tells the range of all.
+    When even ``max_tiles`` per axis stay out of range, the finest grid is used.
+    """
+    whole = fit_camera(view, bounds, config)
+    if config.max_range is None or reach(whole, bounds) <= config.max_range:
+        return {view: whole}
+    trials = []  # (in range?, tiles, range, nx, ny)
+    for nx in range(1, config.max_tiles + 1):
+        for ny in range(1, config.max_tiles + 1):
+            tile = tile_grid(bounds, nx, ny)[0]
+            dist = reach(fit_camera(view, tile, config), tile)
+            far = dist > config.max_range
+            trials.append((far, -nx * ny if far else nx * ny, dist, nx, ny))
+    nx, ny = min(trials)[3:]
+    return {f"{view}-{k}": fit_camera(view, tile, config)
+            for k, tile in enumerate(tile_grid(bounds, nx, ny), start=1)}
+
+
+def base_view(name: str) -> str:
+    """The view a camera belongs to: ``top-3`` (a tile of the top view) -> ``top``."""
+    return name.split("-", 1)[0]
 
 
 def frame_box(bounds: np.ndarray, elevation_deg: float, azimuth_deg: float,
@@ -205,6 +255,7 @@ class CameraRig:
 
 
 def default_rig(bounds: np.ndarray, config: RigConfig | None = None) -> CameraRig:
-    """The twin's front/side/top rig framing a table-frame box (2x3 array of min/max)."""
+    """The twin's front/side/top rig framing a table-frame box (2x3 array of min/max); a view
+    is tiled where its one camera would stand beyond ``max_range``."""
     cfg = config or RigConfig()
-    return CameraRig({view: fit_camera(view, bounds, cfg) for view in VIEWS})
+    return CameraRig({name: cam for view in VIEWS for name, cam in view_tiles(view, bounds, cfg).items()})

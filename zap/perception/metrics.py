@@ -18,6 +18,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
+from zap.perception.camera import VIEWS, base_view
+
 MIN_VISIBLE_PX = 20
 MERGE_SHARE, SPLIT_SHARE, FOUND_SHARE = 0.2, 0.1, 0.5
 
@@ -78,3 +80,9 @@ def cluster_majority(labels: dict[str, np.ndarray], gt: dict[str, np.ndarray], n
     """Ground-truth part index (0-based, -1 = background) holding most of each instance's pixels."""
     total = sum(overlap(labels[v], gt[v], n_clusters, n_parts) for v in labels)
     return total[:, 1:].argmax(axis=0) - 1
+
+
+def miou_by_view(miou: dict[str, float]) -> dict[str, float]:
+    """Per-camera mIoU as front, side, top: a tiled view's is the mean over its tiles."""
+    return {view: float(np.mean([m for cam, m in miou.items() if base_view(cam) == view]))
+            for view in VIEWS if any(base_view(cam) == view for cam in miou)}

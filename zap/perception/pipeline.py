@@ -36,6 +36,11 @@ from zap.perception.render import RenderConfig, SceneRenderer, noisy_frames
 from zap.perception.segment import Segmentation, SegmentConfig, segment
 from zap.perception.staging import StagedScene, StagingConfig, stage
 
+#: Raised whenever staging, the rig, rendering, filtering or segmentation change what an
+#: assembly's observation holds, so that folders observed before are observed again.
+#: 2: views of large layouts tiled within the rig's range; the table plane under the parts.
+OBSERVE_VERSION = 2
+
 
 @dataclass(frozen=True)
 class ObserveConfig:

@@ -263,14 +263,17 @@ class Observed:
 def observe_instance(points: np.ndarray, plane: np.ndarray, voxel: float, max_points: int,
                      seed: int, cameras: list) -> Observed:
     """Thin to one point per voxel (all of them tell what was seen), and draw at most
-    ``max_points`` of those for fitting."""
+    ``max_points`` of those for fitting. The footprint is trimmed over every point, not the
+    thinned ones: a stray voxel of table noise beside a dowel is one point in a hundred
+    there, but one in ten of the dowel's 27 voxels, beyond the 1 % trim, and it made the
+    dowel's rectangle 42 mm long instead of 24."""
     _, first = np.unique(np.floor(points / voxel).astype(np.int64), axis=0, return_index=True)
     every = points[np.sort(first)].astype(float)
     pts = every
     if len(pts) > max_points:
         pts = pts[np.random.default_rng(seed).choice(len(pts), max_points, replace=False)]
     table_z = float(-plane[3] / plane[2])
-    to_rect, extents = seen_footprint(every[:, :2], FOOTPRINT_TRIM)
+    to_rect, extents = seen_footprint(points[:, :2], FOOTPRINT_TRIM)
     cloud, _ = small_gicp.preprocess_points(pts, downsampling_resolution=voxel / 4, num_neighbors=10)
     return Observed(pts, cKDTree(every), cloud, planar(to_rect), extents,
                     float(np.percentile(every[:, 2], 99.5) - table_z), table_z, cameras)

@@ -19,6 +19,7 @@ from zap.perception.register import Registration
 FORMAT = "zap.registration/1"
 FILE = "registration.json"
 STATUSES = ("ok", "ambiguous", "unmatched")
+SHOWN_IDS = 5  # ids per kind in a failure's one-line summary
 
 
 @dataclass(frozen=True)
@@ -47,6 +48,28 @@ class RegistrationRecord:
         out = [f"instance {r.instance} matches no twin part" for r in self.instances
                if r.part is None]
         return out + [f"twin part {pid} was not observed" for pid in self.unobserved]
+
+    def failure_summary(self, shown: int = SHOWN_IDS) -> str:
+        """:meth:`failures` in one line: the counts and the first ``shown`` ids of each kind.
+
+        An over-segmented layout leaves a hundred unmatched instances, and a message listing
+        each one is no longer a line a person reads; ``registration.json`` keeps every one.
+        """
+        unmatched = [str(r.instance) for r in self.instances if r.part is None]
+        out = []
+        if unmatched:
+            verb = "instance matches" if len(unmatched) == 1 else "instances match"
+            out.append(f"{len(unmatched)} {verb} no twin part ({few(unmatched, shown)})")
+        if self.unobserved:
+            verb = "twin part was" if len(self.unobserved) == 1 else "twin parts were"
+            out.append(f"{len(self.unobserved)} {verb} not observed ({few(self.unobserved, shown)})")
+        return "; ".join(out)
+
+
+def few(ids: list[str], shown: int) -> str:
+    """``ids`` joined, the first ``shown`` of them and how many more."""
+    more = len(ids) - shown
+    return ", ".join(ids[:shown]) + (f" and {more} more" if more > 0 else "")
 
 
 def registration_json(reg: Registration) -> dict:

@@ -18,7 +18,7 @@ from scipy import ndimage
 from scipy.spatial import ConvexHull, QhullError, cKDTree
 
 from zap.errors import ZapError
-from zap.perception.camera import Camera, CameraRig
+from zap.perception.camera import Camera, CameraRig, base_view
 
 MAX_VOXELS = 60_000_000
 
@@ -41,7 +41,7 @@ class SegmentConfig:
     Parts lie apart on the table, never on or under each other, so a component
     whose points lie mostly inside a larger one's footprint (the convex hull of
     its points seen from above) is part of it: a brace seen through a frame.
-    The preparation region is what ``region_view`` (the overhead camera) frames:
+    The preparation region is what ``region_view`` (the overhead camera, or its tiles) frames:
     points outside its image are left out, since the low cameras also see the bare
     table far beyond the layout, where their noise (growing with the square of the
     distance) outgrows the cut fitted on the whole table.
@@ -53,6 +53,7 @@ class SegmentConfig:
     plane_tolerance: float = 0.004
     plane_max_offset: float = 0.02
     plane_max_tilt_deg: float = 10.0
+    plane_max_below: float = 0.05
     ransac_iterations: int = 300
     min_points: int = 40
     min_view_points: int = 3
@@ -79,8 +80,15 @@ def fit_table_plane(points: np.ndarray, cfg: SegmentConfig) -> tuple[np.ndarray,
     """RANSAC plane near z = 0 with an upward normal; returns the plane and its noise sigma.
 
     Only planes within ``plane_max_tilt_deg`` of horizontal and ``plane_max_offset``
-    of z = 0 are candidates, so the flat top of a big part lying on the table can
-    never win over the table itself. The least-squares refit runs three times with
+    of z = 0 are candidates, and only those with at most ``plane_max_below`` of the
+    points more than a tolerance under them: parts rest on the table, so nothing lies
+    under it but noise. Where the cameras stand close over a layout of boards (the
+    tiles of a large layout), an 18 mm board's top holds more points than the table
+    within 2 cm of z = 0, and without that test it won, and every part vanished; a
+    plane tilted by 0.25 degrees through the table on one side and the top of a
+    0.86 m, 6 mm back panel on the other did too, and its height cut (7.7 mm) lost the
+    panel and the dowels.
+    The least-squares refit runs three times with
     the inlier band narrowed to 4 sigma of the last fit: the first band
     (``plane_tolerance``, 4 mm) can take in the top of a 6 mm back panel, which
     tilts the plane by a millimetre across the layout and triples sigma, and so
@@ -99,9 +107,12 @@ def fit_table_plane(points: np.ndarray, cfg: SegmentConfig) -> tuple[np.ndarray,
     ok &= np.abs(offsets) <= cfg.plane_max_offset
     normals, offsets = normals[ok], offsets[ok]
     counts = np.zeros(len(normals), dtype=int)
+    below = np.zeros(len(normals), dtype=int)
     for start in range(0, len(normals), 64):  # bounded memory: 64 planes x 20000 points
         dist = sample @ normals[start:start + 64].T + offsets[start:start + 64]
         counts[start:start + 64] = np.count_nonzero(np.abs(dist) < cfg.plane_tolerance, axis=0)
+        below[start:start + 64] = np.count_nonzero(dist < -cfg.plane_tolerance, axis=0)
+    counts[below > cfg.plane_max_below * len(sample)] = 0  # a part's top: the table lies under it
     if len(counts) == 0 or counts.max() < 0.02 * len(sample):
         raise ZapError("no table plane found near z = 0 in the depth images",
                        fix="calibrate the cameras in the table frame (metres, z up, table top "
@@ -249,7 +260,10 @@ def real_components(comp: np.ndarray, view_of: np.ndarray, height: np.ndarray, t
     ``min_points``. What tells it from stray grazing hits is that two cameras see
     it (``min_view_points`` each); what tells it from specks of depth noise that
     two views happen to share is that it rises to twice the height cut, some 8
-    sigma of the table's noise, where noise never reaches.
+    sigma of the table's noise, where noise never reaches. ``view_of`` numbers the
+    views' directions, not their cameras: two tiles of the low front view both see the
+    far side of a large layout at twice their range, where their noise does reach 8 sigma
+    of the table's (measured mostly near), and their shared specks were instances.
     """
     n_comp = int(comp.max()) + 1
     per_view = np.zeros((n_comp, int(view_of.max(initial=0)) + 1), dtype=int)
@@ -290,11 +304,12 @@ def segment(rig: CameraRig, depths: dict[str, np.ndarray],
                        fix="check that depth.png is uint16 millimetres and the scene is in range")
     plane, sigma = fit_table_plane(every, cfg)
     threshold = max(cfg.min_height, 4 * sigma)
+    region = [rig[v] for v in views if base_view(v) == cfg.region_view]
     above_pts, above_idx = {}, {}
     for v, (pts, idx) in back.items():
         keep = pts @ plane[:3] + plane[3] > threshold
-        if cfg.region_view in rig.cameras:
-            keep &= in_frame(rig[cfg.region_view], pts)
+        if region:
+            keep &= np.any([in_frame(cam, pts) for cam in region], axis=0)
         above_pts[v], above_idx[v] = pts[keep], idx[keep]
     voxel = pick_voxel(rig, depths, above_idx, cfg)
     fused = np.concatenate([above_pts[v] for v in views])
@@ -304,7 +319,9 @@ def segment(rig: CameraRig, depths: dict[str, np.ndarray],
     comp, voxel = cluster_points(fused, voxel)
     comp = absorb_fragments(fused, comp, cfg.absorb_radius, cfg.absorb_share, cfg.absorb_radius / 8)
     comp = merge_enclosed(fused, comp, voxel)
-    view_of = np.repeat(np.arange(len(views)), [len(above_idx[v]) for v in views])
+    directions = sorted({base_view(v) for v in views})  # a view's tiles all look one way
+    view_of = np.repeat([directions.index(base_view(v)) for v in views],
+                        [len(above_idx[v]) for v in views])
     kept = real_components(comp, view_of, fused @ plane[:3] + plane[3], threshold, cfg)
     centroids = np.array([fused[comp == k].mean(axis=0) for k in kept]).reshape(-1, 3)
     kept = kept[np.lexsort((centroids[:, 1], centroids[:, 0]))] if len(kept) else kept

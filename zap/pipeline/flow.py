@@ -20,7 +20,7 @@ from zap.assembly import Assembly
 from zap.errors import ZapError, writable_folder
 from zap.parser import parse
 from zap.parser.schema import DOSSIERS_FORMAT, DossierSet
-from zap.perception import ObservationSet, ObserveConfig, observe, read_registration
+from zap.perception import OBSERVE_VERSION, ObservationSet, ObserveConfig, observe, read_registration
 from zap.perception.registration_file import FILE as REGISTRATION_FILE
 from zap.pipeline.gif import render_sequence_gif
 from zap.pipeline.preflight import require_plannable
@@ -44,20 +44,25 @@ class PerceptionFailure(ZapError):
     not observed. The run fails (the benchmark records it); nothing is patched from ground truth."""
 
 
+def _stamp(digest: str) -> str:
+    """What ``mesh_digest.txt`` holds: the meshes' digest and the version that observed them."""
+    return f"{digest} observe-v{OBSERVE_VERSION}"
+
+
 def _cached(obs_dir: Path, digest: str) -> bool:
     marker = obs_dir / "mesh_digest.txt"
     return (obs_dir / "observations.json").exists() and (obs_dir / REGISTRATION_FILE).exists() \
-        and marker.exists() and marker.read_text().strip() == digest
+        and marker.exists() and marker.read_text().strip() == _stamp(digest)
 
 
 def check_registration(obs_dir: Path, name: str) -> None:
     """Raise :class:`PerceptionFailure` unless every instance is a twin part and every part was seen."""
-    failures = read_registration(obs_dir).failures()
-    if failures:
-        raise PerceptionFailure(f"perception failed on '{name}': {'; '.join(failures)}",
+    record = read_registration(obs_dir)
+    if record.failures():
+        raise PerceptionFailure(f"perception failed on '{name}': {record.failure_summary()}",
                                 path=obs_dir / REGISTRATION_FILE,
-                                fix="lay the parts apart on the table, remove foreign objects and "
-                                    "observe again")
+                                fix="the file lists every instance; lay the parts apart on the "
+                                    "table, remove foreign objects and observe again")
 
 
 def observations(assembly: Assembly, obs_dir: Path, progress: bool = False,
@@ -74,7 +79,7 @@ def observations(assembly: Assembly, obs_dir: Path, progress: bool = False,
         shutil.rmtree(tmp, ignore_errors=True)
         try:
             observe(assembly, tmp, config, progress=progress)
-            (tmp / "mesh_digest.txt").write_text(digest + "\n")
+            (tmp / "mesh_digest.txt").write_text(_stamp(digest) + "\n")
         except BaseException:  # Ctrl-C or a failure: leave no half-written folder behind
             shutil.rmtree(tmp, ignore_errors=True)
             raise
