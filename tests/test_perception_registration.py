@@ -237,7 +237,7 @@ def test_depth_check_counts_the_pixels_seen_through_a_hole():
                        - mf.Manifold.cylinder(0.1, 0.005, circular_segments=24, center=True))
     rig = default_rig(holed.bounds)
     rendered = SceneRenderer([holed]).render_rig(rig)
-    views = [View(rig[v], rendered[v].depth, rendered[v].gt) for v in rig.views]
+    views = [View(rig[v], rendered[v].depth, rendered[v].gt, v) for v in rig.views]
     evidence = DepthEvidence(views, np.array([0.0, 0.0, 1.0, 0.0]), tolerance=0.004)
     hull = np.asarray(post.convex_hull.vertices)
     assert contradicted(evidence, holed, hull, np.eye(4), label=1) == 0

@@ -205,6 +205,23 @@ def base_view(name: str) -> str:
     return name.split("-", 1)[0]
 
 
+def nearest_per_view(cameras: dict[str, Camera], point: np.ndarray) -> dict[str, Camera]:
+    """Per view (front, side, top), its camera nearest to ``point`` among those whose image
+    holds it: where a tiled view sees that spot from. The farther tiles of one view add only
+    noisier pixels of the same side of a part (and cost time); an untiled rig frames the whole
+    layout in every view, so there each view is its own nearest."""
+    best: dict[str, tuple[float, str]] = {}
+    for name, cam in cameras.items():
+        uv, z = cam.project(point[None])
+        if not (z[0] > 0 and 0 <= uv[0, 0] <= cam.width - 1 and 0 <= uv[0, 1] <= cam.height - 1):
+            continue
+        dist = float(np.linalg.norm(cam.position - point))
+        view = base_view(name)
+        if view not in best or dist < best[view][0]:
+            best[view] = (dist, name)
+    return {name: cameras[name] for _, name in best.values()}
+
+
 def frame_box(bounds: np.ndarray, elevation_deg: float, azimuth_deg: float,
               config: RigConfig, target: np.ndarray | None = None) -> Camera:
     """A camera looking from (elevation, azimuth) at ``target`` (default: the box's floor

@@ -26,7 +26,7 @@ import trimesh
 from scipy import ndimage
 from trimesh.ray.ray_pyembree import RayMeshIntersector
 
-from zap.perception.camera import Camera
+from zap.perception.camera import Camera, nearest_per_view
 
 EDGE = np.ones((3, 3), dtype=bool)
 MAX_RAYS = 6000  # per view and pose; a larger window is sampled on a coarser grid
@@ -39,6 +39,7 @@ class View:
     camera: Camera
     depth: np.ndarray  # (H, W) camera-z metres, 0 = no data
     labels: np.ndarray  # (H, W) instance label per pixel, 0 = none
+    name: str  # the camera's name in the rig: a view, or a tile of one (``top-2``)
 
     @cached_property
     def rays(self) -> tuple[np.ndarray, np.ndarray]:
@@ -97,6 +98,21 @@ def window_of(camera: Camera, points: np.ndarray, pad: int) -> tuple[int, int, i
     return (x0, y0, x1, y1) if x1 > x0 and y1 > y0 else None
 
 
+def nearest_views(views: list[View], corners: np.ndarray) -> list[tuple[View, tuple[int, int, int, int]]]:
+    """The views to check a part in, with its pixel window: per view direction the tile nearest
+    to it (:func:`~zap.perception.camera.nearest_per_view`). Twelve tiles of a large board
+    piled up more noise and silhouette pixels than the 8 mm holes that tell a top board
+    from a bottom one."""
+    named = {view.name: view for view in views}
+    chosen = nearest_per_view({name: view.camera for name, view in named.items()}, corners.mean(axis=0))
+    out = []
+    for name in chosen:
+        window = window_of(named[name].camera, corners, 2)
+        if window is not None:
+            out.append((named[name], window))
+    return out
+
+
 def contradicted(evidence: DepthEvidence, mesh: trimesh.Trimesh, hull: np.ndarray, pose: np.ndarray,
                  label: int) -> float:
     """Pixels, over all views, whose measured depth is off ``mesh`` at ``pose`` by more than the
@@ -107,10 +123,7 @@ def contradicted(evidence: DepthEvidence, mesh: trimesh.Trimesh, hull: np.ndarra
     count = 0.0
     corners = hull @ pose[:3, :3].T + pose[:3, 3]
     tracer = evidence.tracer(mesh)
-    for view in evidence.views:
-        window = window_of(view.camera, corners, 2)
-        if window is None:
-            continue
+    for view, window in nearest_views(evidence.views, corners):
         x0, y0, x1, y1 = window
         step = max(1, int(np.ceil(np.sqrt((x1 - x0) * (y1 - y0) / MAX_RAYS))))
         ys, xs = np.arange(y0, y1, step), np.arange(x0, x1, step)

@@ -83,10 +83,10 @@ def identify(assembly: Assembly, seg: Segmentation, rig: CameraRig, depth: dict[
     """Register every instance against the twin's meshes (assembled pose) and assign ids;
     near-twins are checked against the (filtered) depth images the instances came from."""
     models = build_models({pid: part.mesh for pid, part in assembly.parts.items()}, config.register)
-    evidence = DepthEvidence([View(rig[v], depth[v], seg.labels[v]) for v in rig.views], seg.plane,
+    evidence = DepthEvidence([View(rig[v], depth[v], seg.labels[v], v) for v in rig.views], seg.plane,
                              config.register.contradiction_cuts * seg.height_threshold)
     return register(seg.clusters, models, seg.plane, seg.voxel, seg.height_threshold, config.register,
-                    list(rig.cameras.values()), evidence)
+                    rig.cameras, evidence)
 
 
 def write_outputs(out_dir: Path, capture: Capture, seg: Segmentation, ids: list[str],

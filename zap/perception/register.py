@@ -26,6 +26,7 @@ import trimesh
 from scipy.optimize import linear_sum_assignment
 from scipy.spatial import QhullError, cKDTree
 
+from zap.perception.camera import Camera, nearest_per_view
 from zap.perception.depth_check import DepthEvidence, contradicted
 from zap.perception.staging import support_hull
 
@@ -413,11 +414,13 @@ def verified_fit(model: TwinModel, obs: Observed, label: int, evidence: DepthEvi
 
 def register(clusters: list[np.ndarray], models: list[TwinModel], plane: np.ndarray, voxel: float,
              height_cut: float, config: RegisterConfig | None = None,
-             cameras: list | None = None, evidence: DepthEvidence | None = None) -> Registration:
+             cameras: dict[str, Camera] | None = None, evidence: DepthEvidence | None = None
+             ) -> Registration:
     """Identify and pose every instance (fused table-frame points) against the twin's parts.
 
-    ``cameras`` (the rig that saw them) tell which surfaces of a posed model should have
-    been seen; without them an overhead view is assumed. ``evidence`` (the depth images
+    ``cameras`` (the rig that saw them, by name) tell which surfaces of a posed model should
+    have been seen, from each view's camera nearest to the instance; without them an overhead
+    view is assumed. ``evidence`` (the depth images
     and labels; instance k is label k + 1) settles near-twins (:func:`settle_near_twins`).
     """
     cfg = config or RegisterConfig()
@@ -428,7 +431,8 @@ def register(clusters: list[np.ndarray], models: list[TwinModel], plane: np.ndar
     residual = np.full((n, m), np.inf)
     coverage = np.zeros((n, m))
     poses = np.tile(np.eye(4), (n, m, 1, 1))
-    observed = [observe_instance(c, plane, voxel, cfg.max_points, k, list(cameras or []))
+    observed = [observe_instance(c, plane, voxel, cfg.max_points, k,
+                                 list(nearest_per_view(cameras or {}, c.mean(axis=0)).values()))
                 for k, c in enumerate(clusters)]
     for i, obs in enumerate(observed):
         for j, model in enumerate(models):
