@@ -307,9 +307,9 @@ def segment(rig: CameraRig, depths: dict[str, np.ndarray],
     region = [rig[v] for v in views if base_view(v) == cfg.region_view]
     above_pts, above_idx = {}, {}
     for v, (pts, idx) in back.items():
-        keep = pts @ plane[:3] + plane[3] > threshold
-        if region:
-            keep &= np.any([in_frame(cam, pts) for cam in region], axis=0)
+        keep = np.flatnonzero(pts @ plane[:3] + plane[3] > threshold)
+        if region:  # tested on the points above the table only: a tiled rig has many cameras
+            keep = keep[np.any([in_frame(cam, pts[keep]) for cam in region], axis=0)]
         above_pts[v], above_idx[v] = pts[keep], idx[keep]
     voxel = pick_voxel(rig, depths, above_idx, cfg)
     fused = np.concatenate([above_pts[v] for v in views])
