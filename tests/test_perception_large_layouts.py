@@ -15,11 +15,13 @@ import numpy as np
 from zap.perception import (
     VIEWS,
     CameraRig,
+    Capture,
     DepthNoise,
     RigConfig,
     SceneRenderer,
     default_rig,
     filter_depth,
+    load_real_capture,
     segment,
 )
 from zap.perception.camera import base_view, fit_camera, tile_grid
@@ -131,3 +133,14 @@ def test_tiles_cover_the_box_exactly():
     assert np.isclose(area, 2.0)
     assert np.allclose(np.min([t[0] for t in tiles], axis=0), bounds[0])
     assert np.allclose(np.max([t[1] for t in tiles], axis=0), bounds[1])
+
+
+def test_a_tiled_capture_reads_back(tmp_path):
+    """``OUT/views`` of a tiled layout, or a real capture taken from several poses per view."""
+    rig = default_rig(np.array([[-1.2, -0.45, 0.0], [1.2, 0.45, 0.02]]))
+    rgb = {v: np.full((rig[v].height, rig[v].width, 3), 90, dtype=np.uint8) for v in rig.views}
+    depth = {v: np.full((rig[v].height, rig[v].width), 1.25, dtype=np.float32) for v in rig.views}
+    Capture("tiles", None, rig, rgb, depth).save(tmp_path)
+    back = load_real_capture(tmp_path, depth_filter=None)
+    assert back.rig.views == rig.views and len(rig.views) > len(VIEWS)
+    assert np.allclose(back.depth[rig.views[-1]], 1.25)

@@ -3,7 +3,8 @@
 On disk a capture (``zap.capture/1``) is a folder with one ``calibration.json`` holding
 every camera (``width``, ``height``, ``K``, ``world_to_camera`` in the table frame, OpenCV
 convention, ``depth_scale`` units per metre) and one folder per view (``front/``,
-``side/``, ``top/``) holding ``rgb.png`` and either ``depth.png`` or several frames
+``side/``, ``top/``; or per tile of one, ``front-1/``, ``front-2/``, ... where a view was
+taken from several poses) holding ``rgb.png`` and either ``depth.png`` or several frames
 ``depth_000.png``, ``depth_001.png``, ... (uint16, aligned to the colour image). Several
 frames are averaged and filtered (:mod:`zap.perception.depth_filter`). An optional
 ``goal.txt`` holds the goal text. A folder whose views each hold a ``camera.json``
@@ -19,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from zap.errors import ZapError
-from zap.perception.camera import VIEWS, Camera, CameraRig
+from zap.perception.camera import VIEWS, Camera, CameraRig, base_view
 from zap.perception.depth_filter import DepthFilterConfig, filter_depth
 from zap.perception.images import read_depth, read_rgb, write_depth, write_rgb
 
@@ -79,11 +80,15 @@ def read_cameras(root: Path) -> dict[str, Camera]:
     if calib.exists():
         doc = read_json(calib)
         cams = doc.get("cameras")
-        missing = [v for v in VIEWS if not isinstance(cams, dict) or v not in cams]
-        if missing:
-            raise ZapError(f"calibration has no camera for {missing}", path=calib,
-                           fix="give \"cameras\": {\"front\": {...}, \"side\": {...}, \"top\": {...}}")
-        return {view: Camera.from_json(cams[view], calib) for view in VIEWS}
+        names = list(cams) if isinstance(cams, dict) else []
+        missing = [v for v in VIEWS if not any(base_view(name) == v for name in names)]
+        stray = [name for name in names if base_view(name) not in VIEWS]
+        if missing or stray:
+            raise ZapError(f"calibration has no camera for {missing}" if missing else
+                           f"calibration names cameras of no view: {stray}", path=calib,
+                           fix="give \"cameras\": {\"front\": {...}, \"side\": {...}, \"top\": {...}}, "
+                               "or tiles of them (\"front-1\", \"front-2\", ...)")
+        return {name: Camera.from_json(cams[name], calib) for name in names}
     cameras = {}
     for view in VIEWS:
         path = root / view / "camera.json"
