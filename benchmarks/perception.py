@@ -46,10 +46,10 @@ from zap.perception import (
     segment,
     stage,
 )
+from zap.perception.camera import in_frame
 from zap.perception.metrics import cluster_majority, miou_by_view, segmentation_metrics
 from zap.perception.pipeline import identify
 from zap.perception.registration_score import registration_report
-from zap.perception.segment import in_frame
 from zap.perception.staging import MAX_HULL_FACES, support_hull
 from zap.perception.synthetic import primitive_assembly
 

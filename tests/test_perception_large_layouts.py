@@ -24,11 +24,11 @@ from zap.perception import (
     load_real_capture,
     segment,
 )
-from zap.perception.camera import base_view, fit_camera, tile_grid
+from zap.perception.camera import base_view, fit_camera, in_frame, tile_grid
 from zap.perception.register import RegisterConfig, build_model, candidates, observe_instance
 from zap.perception.registration_file import RegisteredInstance, RegistrationRecord
 from zap.perception.render import noisy_frames
-from zap.perception.segment import SegmentConfig, fit_table_plane, in_frame
+from zap.perception.segment import SegmentConfig, fit_table_plane
 from zap.perception.synthetic import to_trimesh
 
 

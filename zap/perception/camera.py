@@ -163,6 +163,12 @@ def fit_camera(view: str, bounds: np.ndarray, config: RigConfig) -> Camera:
     return portrait if gain < PORTRAIT_GAIN else landscape
 
 
+def in_frame(camera: Camera, points: np.ndarray) -> np.ndarray:
+    """Which points project inside ``camera``'s image."""
+    uv, z = camera.project(points)
+    return (z > 0) & np.all((uv >= 0) & (uv <= [camera.width - 1, camera.height - 1]), axis=1)
+
+
 def tile_grid(bounds: np.ndarray, nx: int, ny: int) -> list[np.ndarray]:
     """The box cut into ``nx`` x ``ny`` equal boxes in plan (2x3 arrays), row by row along x."""
     xs = np.linspace(bounds[0, 0], bounds[1, 0], nx + 1)
@@ -188,7 +194,7 @@ def view_tiles(view: str, bounds: np.ndarray, config: RigConfig) -> dict[str, Ca
     whole = fit_camera(view, bounds, config)
     if config.max_range is None or reach(whole, bounds) <= config.max_range:
         return {view: whole}
-    trials = []  # (in range?, tiles, range, nx, ny)
+    trials = []  # (out of range?, tiles (most first when out of range), range, nx, ny)
     for nx in range(1, config.max_tiles + 1):
         for ny in range(1, config.max_tiles + 1):
             tile = tile_grid(bounds, nx, ny)[0]
@@ -212,8 +218,7 @@ def nearest_per_view(cameras: dict[str, Camera], point: np.ndarray) -> dict[str,
     layout in every view, so there each view is its own nearest."""
     best: dict[str, tuple[float, str]] = {}
     for name, cam in cameras.items():
-        uv, z = cam.project(point[None])
-        if not (z[0] > 0 and 0 <= uv[0, 0] <= cam.width - 1 and 0 <= uv[0, 1] <= cam.height - 1):
+        if not in_frame(cam, point[None])[0]:
             continue
         dist = float(np.linalg.norm(cam.position - point))
         view = base_view(name)

@@ -18,7 +18,7 @@ from scipy import ndimage
 from scipy.spatial import ConvexHull, QhullError, cKDTree
 
 from zap.errors import ZapError
-from zap.perception.camera import Camera, CameraRig, base_view
+from zap.perception.camera import CameraRig, base_view, in_frame
 
 MAX_VOXELS = 60_000_000
 
@@ -284,12 +284,6 @@ def fill_holes(labels: np.ndarray, depth: np.ndarray, radius: int) -> np.ndarray
     out = labels.copy()
     out[fill] = labels[iy[fill], ix[fill]]
     return out
-
-
-def in_frame(camera: Camera, points: np.ndarray) -> np.ndarray:
-    """Which points project inside ``camera``'s image."""
-    uv, z = camera.project(points)
-    return (z > 0) & np.all((uv >= 0) & (uv <= [camera.width - 1, camera.height - 1]), axis=1)
 
 
 def segment(rig: CameraRig, depths: dict[str, np.ndarray],
