@@ -26,6 +26,7 @@ import trimesh
 from scipy.optimize import linear_sum_assignment
 from scipy.spatial import QhullError, cKDTree
 
+from zap.perception.camera import Camera, nearest_per_view
 from zap.perception.depth_check import DepthEvidence, contradicted
 from zap.perception.staging import support_hull
 
@@ -263,14 +264,17 @@ class Observed:
 def observe_instance(points: np.ndarray, plane: np.ndarray, voxel: float, max_points: int,
                      seed: int, cameras: list) -> Observed:
     """Thin to one point per voxel (all of them tell what was seen), and draw at most
-    ``max_points`` of those for fitting."""
+    ``max_points`` of those for fitting. The footprint is trimmed over every point, not the
+    thinned ones: a stray voxel of table noise beside a dowel is one point in a hundred
+    there, but one in ten of the dowel's 27 voxels, beyond the 1 % trim, and it made the
+    dowel's rectangle 42 mm long instead of 24."""
     _, first = np.unique(np.floor(points / voxel).astype(np.int64), axis=0, return_index=True)
     every = points[np.sort(first)].astype(float)
     pts = every
     if len(pts) > max_points:
         pts = pts[np.random.default_rng(seed).choice(len(pts), max_points, replace=False)]
     table_z = float(-plane[3] / plane[2])
-    to_rect, extents = seen_footprint(every[:, :2], FOOTPRINT_TRIM)
+    to_rect, extents = seen_footprint(points[:, :2], FOOTPRINT_TRIM)
     cloud, _ = small_gicp.preprocess_points(pts, downsampling_resolution=voxel / 4, num_neighbors=10)
     return Observed(pts, cKDTree(every), cloud, planar(to_rect), extents,
                     float(np.percentile(every[:, 2], 99.5) - table_z), table_z, cameras)
@@ -410,11 +414,13 @@ def verified_fit(model: TwinModel, obs: Observed, label: int, evidence: DepthEvi
 
 def register(clusters: list[np.ndarray], models: list[TwinModel], plane: np.ndarray, voxel: float,
              height_cut: float, config: RegisterConfig | None = None,
-             cameras: list | None = None, evidence: DepthEvidence | None = None) -> Registration:
+             cameras: dict[str, Camera] | None = None, evidence: DepthEvidence | None = None
+             ) -> Registration:
     """Identify and pose every instance (fused table-frame points) against the twin's parts.
 
-    ``cameras`` (the rig that saw them) tell which surfaces of a posed model should have
-    been seen; without them an overhead view is assumed. ``evidence`` (the depth images
+    ``cameras`` (the rig that saw them, by name) tell which surfaces of a posed model should
+    have been seen, from each view's camera nearest to the instance; without them an overhead
+    view is assumed. ``evidence`` (the depth images
     and labels; instance k is label k + 1) settles near-twins (:func:`settle_near_twins`).
     """
     cfg = config or RegisterConfig()
@@ -425,7 +431,8 @@ def register(clusters: list[np.ndarray], models: list[TwinModel], plane: np.ndar
     residual = np.full((n, m), np.inf)
     coverage = np.zeros((n, m))
     poses = np.tile(np.eye(4), (n, m, 1, 1))
-    observed = [observe_instance(c, plane, voxel, cfg.max_points, k, list(cameras or []))
+    observed = [observe_instance(c, plane, voxel, cfg.max_points, k,
+                                 list(nearest_per_view(cameras or {}, c.mean(axis=0)).values()))
                 for k, c in enumerate(clusters)]
     for i, obs in enumerate(observed):
         for j, model in enumerate(models):
