@@ -6,7 +6,8 @@ Usage::
 
 Each file's rows are labelled (``before``, ``after``, ...) and grouped by suite tier
 (from the part count) and method; a failed case counts with the calls it spent (the
-whole budget when the budget ended it). Prints a markdown table: cases, solved,
+whole budget when the budget ended it); a case that failed perception spent no call and
+is left out of the calls (counted in its own column). Prints a markdown table: cases, solved,
 median and 90th-percentile verifier calls per part, the largest number of calls, and
 the median ratio against the first label's ``ida`` on the same assemblies.
 """
@@ -43,18 +44,23 @@ def main(argv: list[str]) -> int:
             groups[(tier, label, method)].append(r)
             if k == 0 and method == "ida":
                 reference[r["assembly_name"]] = r["verifier_calls"]
-    print("| tier | run | method | cases | solved | calls/part median | p90 | max calls |"
-          " median ratio to first ida |")
-    print("|---|---|---|---:|---:|---:|---:|---:|---:|")
+    print("| tier | run | method | cases | perception failed | solved | calls/part median | p90 |"
+          " max calls | median ratio to first ida |")
+    print("|---|---|---|---:|---:|---:|---:|---:|---:|---:|")
     order = {"simple": 0, "medium": 1, "hard": 2}
-    for (tier, label, method), rows in sorted(groups.items(),
-                                              key=lambda g: (order.get(g[0][0], 9), g[0][1:])):
+    for (tier, label, method), cases in sorted(groups.items(),
+                                               key=lambda g: (order.get(g[0][0], 9), g[0][1:])):
+        rows = [r for r in cases if r.get("failure_kind") != "perception"]
+        unseen = len(cases) - len(rows)
+        if not rows:
+            print(f"| {tier} | {label} | {method} | {len(cases)} | {unseen} | 0 | - | - | - | - |")
+            continue
         per_part = np.array([r["verifier_calls"] / r["n_parts"] for r in rows])
         ratios = [r["verifier_calls"] / reference[r["assembly_name"]] for r in rows
                   if reference.get(r["assembly_name"])]
         ratio = f"{np.median(ratios):.2f}" if ratios else "-"
         solved = sum(bool(r["success"]) for r in rows)
-        print(f"| {tier} | {label} | {method} | {len(rows)} | {solved} | "
+        print(f"| {tier} | {label} | {method} | {len(cases)} | {unseen} | {solved} | "
               f"{np.median(per_part):.2f} | {np.percentile(per_part, 90):.2f} | "
               f"{max(r['verifier_calls'] for r in rows)} | {ratio} |")
     return 0
