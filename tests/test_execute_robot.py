@@ -202,3 +202,26 @@ def test_fastenings_are_the_planners_screws_and_interpenetrating_pairs(tmp_path)
              PlanStep(2, "2", down, (np.zeros(3), 0.005), np.zeros((2, 3)), grasp, ()))
     plan = PlanInput(tmp_path / "plan.json", "blocks", "0", np.eye(3), 0.0, steps)
     assert fastenings(contact_graph(assembly), plan) == {1: [], 2: ["0"]}
+
+
+def test_the_arm_folded_into_itself_is_refused(cell):
+    """Self-collision on the UR5e's and the 2F-85's meshes: the elbow folded back puts the
+    forearm into the upper arm and the shoulder, the wrist turned back puts the gripper into
+    the wrist; HOME and the linkage's own pivots are free."""
+    from zap.execute.motions import CellState
+    from zap.execute.steps import HOME
+
+    model, cfg = cell
+    state = CellState(model, cfg.mount)
+    for width in (robot.GRIPPER.stroke, 0.0):
+        assert state.collisions(HOME, width, None, set()) == []
+    folded = HOME.copy()
+    folded[2] = 3.1  # elbow near its pi limit
+    hits = state.collisions(folded, robot.GRIPPER.stroke, None, set())
+    assert max(d for a, b, d in hits if (a, b) == ("robot", "robot")) > 0.05, hits
+    assert not state.valid(folded, robot.GRIPPER.stroke, None, set())
+    wrist = HOME.copy()
+    wrist[4] = np.pi  # wrist 2 turned a half turn from HOME: the gripper swings into wrist 1
+    hits = state.collisions(wrist, robot.GRIPPER.stroke, None, set())
+    assert hits and all({a, b} == {"robot", "gripper"} for a, b, _ in hits)
+    assert not state.valid(wrist, robot.GRIPPER.stroke, None, set())

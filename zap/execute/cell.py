@@ -9,10 +9,9 @@ top). Each part is a free body whose collision geometry is its convex decomposit
 
 The model is composed with ``MjSpec`` from the two robot files in ``assets``: the
 gripper is attached at the arm's flange site. Geoms are split in two collision
-classes so that only robot-vs-world and world-vs-world pairs are tested: the UR5e's
-self-collision is left to the controller's own protective stop (the arm's links are
-never commanded through each other by the IK branches used here, but this is not
-checked).
+classes: robot-vs-world and world-vs-world pairs are tested, and the robot's own links
+against each other (the gripper against the arm too), except those joined by a joint or
+driven together (base and shoulder, the gripper's linkage pieces).
 """
 
 from __future__ import annotations
@@ -29,7 +28,11 @@ from zap.assembly import Assembly
 from zap.execute.convex import ConvexConfig, convex_pieces
 from zap.execute.robot import ASSETS, GRIPPER, JOINTS
 
-ROBOT_CONTYPE, ROBOT_CONAFFINITY = 1, 0
+#: Collision bits: robot geoms collide with the world (bit 1 against the world's affinity 3) and
+#: with the robot's own links (bit 4), the world's with each other; robot links joined by a joint
+#: or welded together are excluded (:func:`_exclude_robot_neighbours`).
+SELF_BIT = 4
+ROBOT_CONTYPE, ROBOT_CONAFFINITY = 1 | SELF_BIT, SELF_BIT
 #: A weld's constraint time constant (s): twice the 2 ms step, the stiffest MuJoCo keeps stable
 #: (the default 0.02 s lets a welded part sag by millimetres in a second).
 WELD_TIMECONST = 0.004
@@ -137,12 +140,14 @@ class CellModel:
             return self.fixed_geoms[geom]
         return f"part:{self.part_of_geom[geom]}"
 
-    def contacts(self, depth: float = 0.0) -> list[tuple[str, str, float]]:
+    def contacts(self, depth: float = 0.0, keep=None, first: bool = False) -> list[tuple[str, str, float]]:
         """Contacts deeper than ``depth`` at the current qpos: (label, label, penetration in metres).
 
         A part collides as convex pieces that may bulge past its real surface (into a hood,
         a hole); a contact whose point lies outside a part's real mesh by more than
-        ``depth`` is such an artefact and is dropped.
+        ``depth`` is such an artefact and is dropped. ``keep(label, label)`` selects the
+        pairs wanted before that test (a signed distance to the mesh, the costly part), and
+        ``first`` stops at the first contact kept: a validity check needs no more.
         """
         mujoco.mj_kinematics(self.model, self.data)
         mujoco.mj_collision(self.model, self.data)
@@ -151,10 +156,32 @@ class CellModel:
             if c.dist >= -depth:
                 continue
             g1, g2 = int(c.geom1), int(c.geom2)
+            a, b = self.label(g1), self.label(g2)
+            if keep is not None and not keep(a, b):
+                continue
             if any(self.outside_mesh(g, np.asarray(c.pos), depth) for g in (g1, g2)):
                 continue
-            out.append((self.label(g1), self.label(g2), float(-c.dist)))
+            out.append((a, b, float(-c.dist)))
+            if first:
+                break
         return out
+
+    def world_collides_with(self, part: str | None) -> None:
+        """Let the world's geoms collide with the robot and with ``part`` only (None: no part),
+        not with each other: motion checks judge what the robot moves, and the scene's own
+        contacts (parts resting on the table, mates in the assembly) would only cost time.
+        :func:`build_cell` leaves every world pair on; this is for the motion planner's model."""
+        m = self.model
+        for g, pid in self.part_of_geom.items():
+            m.geom_contype[g] = WORLD_CONTYPE | (ROBOT_CONTYPE if pid == part else 0)
+        for g in [*self.part_of_geom, *self.fixed_geoms]:
+            m.geom_conaffinity[g] = WORLD_CONAFFINITY & ROBOT_CONTYPE
+        # MuJoCo's broad phase filters bodies first, by the union of their geoms' bits
+        bodies = {int(m.geom_bodyid[g]) for g in [*self.part_of_geom, *self.fixed_geoms]}
+        for body in bodies:
+            geoms = np.flatnonzero(m.geom_bodyid == body)
+            m.body_contype[body] = np.bitwise_or.reduce(m.geom_contype[geoms])
+            m.body_conaffinity[body] = np.bitwise_or.reduce(m.geom_conaffinity[geoms])
 
     def outside_mesh(self, geom: int, point: np.ndarray, depth: float) -> bool:
         pid = self.part_of_geom.get(geom)
@@ -276,9 +303,11 @@ def build_cell(assembly: Assembly, asm_pose: np.ndarray, base: str, config: Cell
         spec.add_exclude(bodyname1=f"part/{a}", bodyname2=f"part/{b}")  # one rigid body now
     for g in spec.geoms:
         if g.name == "arm/base_col":  # bolted to the table: its contact with it is the mount
-            g.contype, g.conaffinity = 0, 0
+            g.contype, g.conaffinity = SELF_BIT, SELF_BIT
         elif g.name.startswith(("arm/", "grip/")):
             g.contype, g.conaffinity = ROBOT_CONTYPE, ROBOT_CONAFFINITY
+    if robot:
+        _exclude_robot_neighbours(spec)
     model = spec.compile()
     data = mujoco.MjData(model)
     robot_geoms, gripper_geoms, part_of_geom, fixed_geoms = set(), set(), {}, {}
@@ -298,6 +327,19 @@ def build_cell(assembly: Assembly, asm_pose: np.ndarray, base: str, config: Cell
     part_qpos = {pid: int(model.joint(f"part/{pid}/free").qposadr[0]) for pid in part_ids if pid not in fixed}
     return CellModel(model, data, arm_qpos, fingers, part_qpos, part_of_geom, robot_geoms,
                      gripper_geoms, fixed_geoms, {pid: assembly.part(pid).mesh for pid in part_ids})
+
+
+def _exclude_robot_neighbours(spec: mujoco.MjSpec) -> None:
+    """No self-contact between robot links that always touch: the base and the shoulder
+    (joined by the pan joint; MuJoCo's parent filter skips them only when the parent moves,
+    and the base is welded to the world), and the 2F-85's linkage pieces among themselves
+    (driven together, their hulls overlap at the pivots). Every other pair of robot links,
+    the gripper against the arm included, is checked: the arm must not fold into itself."""
+    spec.add_exclude(bodyname1="arm/base", bodyname2="arm/shoulder_link")
+    grip = [b.name for b in spec.bodies if b.name.startswith("grip/")]
+    for k, a in enumerate(grip):
+        for b in grip[k + 1:]:
+            spec.add_exclude(bodyname1=a, bodyname2=b)
 
 
 def load_cameras(obs_dir: Path, config: CellConfig) -> dict[str, np.ndarray]:

@@ -27,6 +27,8 @@ TOUCH = 0.001
 MAX_JOINT_STEP = 0.35
 #: OMPL's collision-check resolution, as a fraction of the joint space's extent.
 CHECK_RESOLUTION = 0.002
+#: Stride of the coarse pass over a move's samples (:func:`first_collision`).
+COARSE = 8
 
 
 def pair(a: str, b: str) -> frozenset[str]:
@@ -48,21 +50,29 @@ class CellState:
         self.cell = cell
         self.mount = mount
         self.checks = 0
+        self._carried: str | None = None
+        cell.world_collides_with(None)  # only contacts with what moves are judged
 
     def collisions(self, q: np.ndarray, width: float, carry: Carry | None,
-                   allowed: set[frozenset[str]], depth: float = TOUCH) -> list[tuple[str, str, float]]:
+                   allowed: set[frozenset[str]], depth: float = TOUCH,
+                   first: bool = False) -> list[tuple[str, str, float]]:
+        """Unexpected contacts at ``q`` (all of them, or the first found when ``first``)."""
         self.checks += 1
         self.cell.set_arm(q)
         self.cell.set_gripper(width)
         moving = {"robot", "gripper"}
+        carried = None if carry is None else carry.part
+        if carried != self._carried:
+            self.cell.world_collides_with(carried)
+            self._carried = carried
         if carry is not None:
             self.cell.set_part(carry.part, robot.tcp_pose(q, self.mount) @ carry.part_in_tcp)
             moving.add(f"part:{carry.part}")
-        return [(a, b, d) for a, b, d in self.cell.contacts(depth)
-                if (a in moving or b in moving) and pair(a, b) not in allowed]
+        return self.cell.contacts(depth, lambda a, b: (a in moving or b in moving)
+                                  and pair(a, b) not in allowed, first)
 
     def valid(self, q: np.ndarray, width: float, carry: Carry | None, allowed: set[frozenset[str]]) -> bool:
-        return not self.collisions(q, width, carry, allowed)
+        return not self.collisions(q, width, carry, allowed, first=True)
 
 
 def track(poses: list[np.ndarray], mount: np.ndarray, q_start: np.ndarray) -> tuple[np.ndarray, int]:
@@ -84,13 +94,26 @@ def track(poses: list[np.ndarray], mount: np.ndarray, q_start: np.ndarray) -> tu
 def first_collision(state: CellState, samples: np.ndarray, width: float, carry: Carry | None,
                     allowed: set[frozenset[str]], substeps: int = 1) -> tuple[int, list] | None:
     """Index and contacts of the first colliding sample (with ``substeps`` joint-space
-    interpolants per interval), or None when the whole move is free."""
-    for k in range(len(samples)):
-        for f in range(substeps if k else 1):
+    interpolants per interval), or None when the whole move is free.
+
+    Every point is checked; a coarse pass over every :data:`COARSE`-th sample goes first,
+    so that a colliding move (most branches tried) is refused after a few checks, and
+    only the samples before the coarse hit are then searched for the first one."""
+    points = [(k, f) for k in range(len(samples)) for f in range(substeps if k else 1)]
+
+    def hits_at(k: int, f: int) -> list:
+        q = samples[k] if f == 0 else samples[k - 1] + (samples[k] - samples[k - 1]) * f / substeps
+        return state.collisions(q, width, carry, allowed, first=True)
+
+    coarse = points[::COARSE]
+    end = next((i * COARSE for i, p in enumerate(coarse) if hits_at(*p)), None)
+    for i, p in enumerate(points if end is None else points[:end + 1]):
+        if i % COARSE == 0 and i != end:
+            continue  # free in the coarse pass
+        if hits_at(*p):
+            k, f = p
             q = samples[k] if f == 0 else samples[k - 1] + (samples[k] - samples[k - 1]) * f / substeps
-            hits = state.collisions(q, width, carry, allowed)
-            if hits:
-                return k, hits
+            return k, state.collisions(q, width, carry, allowed)
     return None
 
 

@@ -9,7 +9,8 @@ thread would be pushed apart by contact forces; a tight fit cannot be simulated 
 contact, only checked for unexpected contacts.
 
 Checks per sample: every contact of the arm, the gripper or the grasped part deeper
-than the touching tolerance must be one the segment allows (gripper on its part,
+than the touching tolerance (the arm's links against each other and the gripper against
+the arm included: self-collision) must be one the segment allows (gripper on its part,
 part on its mates while inserted, part on the table while lifted); the smallest
 distance between the robot and anything it does not hold is the clearance. After
 each release, one second of gravity with every placed part free except the base (and
@@ -123,7 +124,8 @@ class Replay:
             held = carried is not None and key == frozenset(("gripper", f"part:{carried}"))
             if key in allowed or held:
                 continue
-            if {a, b} & {"robot", "gripper"}:
+            if {a, b} & {"robot", "gripper"} and not {a, b} <= {"robot", "gripper"}:
+                # clearance to the world; the arm's own links sit closer to each other by design
                 check.min_clearance = min(check.min_clearance, max(0.0, float(c.dist)))
             if c.dist < -TOUCH and not any(self.cell.outside_mesh(int(g), np.asarray(c.pos), TOUCH)
                                            for g in (c.geom1, c.geom2)):
