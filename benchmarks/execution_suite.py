@@ -41,6 +41,16 @@ def short_cause(failure: str) -> str:
     return re.sub(r"\s+", " ", text).strip(" :")
 
 
+def failure_kind(failure: str) -> str:
+    """The check that failed, coarser than :func:`short_cause`: the failure line up to its
+    first colon (with the next clause when the head is a phase name such as 'insertion')."""
+    text = re.sub(r"step \d+ \(part [^)]*\)\s*", "", failure.split(";")[0]).lstrip(": ")
+    head, _, rest = text.partition(":")
+    if len(head.split()) <= 2 and rest:
+        head = f"{head}: {rest.split('(')[0].strip()}"
+    return re.sub(r"\d+", "#", head).strip()
+
+
 def rehearsal_cause(report: dict) -> str:
     for s in report["steps"]:
         if s["unexpected_contacts"]:
@@ -115,9 +125,14 @@ def table(rows: list[dict]) -> str:
         clean = sum(r["clean"] for r in sel)
         share = f"{clean / planned:.0%}" if planned else "-"
         lines.append(f"{tier:7} {len(sel):5}  {planned:8}  {executed:8}  {clean:5}  {share:>14}")
-    lines.append("causes (first failing check):")
-    for cause, n in Counter(r["cause"] for r in rows if r["cause"] != "clean").most_common():
+    lines.append("causes (the first failing check):")
+    kinds = Counter("execute: " + failure_kind(r["failure"]) if r["cause"].startswith("execute")
+                    else r["cause"] for r in rows if r["cause"] != "clean")
+    for cause, n in kinds.most_common():
         lines.append(f"  {n:3} x {cause}")
+    own = sum("robot / robot" in (r["failure"] or "") or "gripper / robot" in (r["failure"] or "")
+              for r in rows)
+    lines.append(f"  ({own} failure lines name a self-collision among the contacts tried)")
     steps = [s["motion_seconds"] for r in rows for s in r["steps"]]
     if steps:
         steps.sort()

@@ -152,16 +152,15 @@ class CellModel:
         mujoco.mj_kinematics(self.model, self.data)
         mujoco.mj_collision(self.model, self.data)
         out = []
-        for c in self.data.contact[: self.data.ncon]:
-            if c.dist >= -depth:
-                continue
-            g1, g2 = int(c.geom1), int(c.geom2)
+        con = self.data.contact  # arrays over the ncon contacts
+        for k in np.flatnonzero(con.dist < -depth):
+            g1, g2 = int(con.geom1[k]), int(con.geom2[k])
             a, b = self.label(g1), self.label(g2)
             if keep is not None and not keep(a, b):
                 continue
-            if any(self.outside_mesh(g, np.asarray(c.pos), depth) for g in (g1, g2)):
+            if any(self.outside_mesh(g, con.pos[k], depth) for g in (g1, g2)):
                 continue
-            out.append((a, b, float(-c.dist)))
+            out.append((a, b, float(-con.dist[k])))
             if first:
                 break
         return out
