@@ -225,3 +225,31 @@ def test_the_arm_folded_into_itself_is_refused(cell):
     hits = state.collisions(wrist, robot.GRIPPER.stroke, None, set())
     assert hits and all({a, b} == {"robot", "gripper"} for a, b, _ in hits)
     assert not state.valid(wrist, robot.GRIPPER.stroke, None, set())
+
+
+def test_the_rehearsal_reports_the_arm_in_itself(tmp_path):
+    """The replay's contact check sees self-collision too, and its clearance figure is to the
+    world only (the arm's own links sit closer than 5 cm to each other by design)."""
+    from zap.execute.rehearse import Replay, StepCheck
+    from zap.execute.steps import HOME
+
+    assembly = load_assembly(write_blocks(tmp_path))
+    cfg = CellConfig(convex=ConvexConfig(method="hull"))
+    model = build_cell(assembly, assembly_pose(assembly, "0", np.eye(3), 0.0, cfg), "0", cfg)
+    for k, pid in enumerate(("1", "2")):  # the free blocks on the table, away from the arm
+        pose = np.eye(4)
+        pose[:3, 3] = [0.5, -0.4 + 0.15 * k, 0.0]
+        model.set_part(pid, pose)
+    replay = Replay(model, {}, set(), film=False)
+    home = StepCheck(1, "1", True, None)
+    model.set_arm(HOME)
+    model.set_gripper(robot.GRIPPER.stroke)
+    replay._check({"allowed_contacts": []}, None, home)
+    assert home.unexpected == {}
+    folded = StepCheck(1, "1", True, None)
+    q = HOME.copy()
+    q[2] = 3.1
+    model.set_arm(q)
+    replay._check({"allowed_contacts": []}, None, folded)
+    assert folded.unexpected.get("robot / robot", 0.0) > 0.05 and not folded.clean
+    assert home.min_clearance > 0.02  # the wrist links, closer than that to each other, do not count
