@@ -82,26 +82,6 @@ def test_a_fixture_out_of_reach_is_reported(cell_dir, capsys):
     assert not ex["success"] and "no IK solution" in ex["steps"][0]["checks"]["failure"]
 
 
-@pytest.mark.slow
-def test_a_grasp_into_the_table_at_the_pick_is_caught(cell_dir):
-    # block 1 lies upside down in the staging area: the plan's grasp from above (fine for the
-    # insertion) would push the fingers into the table; a flat block has no regrasp either
-    obs = cell_dir / "flipped"
-    obs.mkdir(exist_ok=True)
-    reg = json.loads((cell_dir / "observations" / "registration.json").read_text())
-    for inst in reg["instances"]:
-        if inst["part"] == "1":
-            flip = np.diag([1.0, -1.0, -1.0, 1.0])
-            center = np.array([-0.05, 0.0, 0.035])
-            flip[:3, 3] = center - flip[:3, :3] @ center
-            inst["pose"] = (np.asarray(inst["pose"]) @ flip).tolist()
-    (obs / "registration.json").write_text(json.dumps(reg))
-    assert _execute(cell_dir, out="below", extra=["--obs", str(obs)]) == 1
-    ex = json.loads((cell_dir / "below" / "execution.json").read_text())
-    failure = ex["steps"][0]["checks"]["failure"]
-    assert "collides at the pick" in failure and "table" in failure and "regrasp" in failure
-
-
 def test_a_part_inserted_through_another_is_caught(cell_dir):
     plan = json.loads((cell_dir / "plan.json").read_text())
     step = plan["sequence"][1]  # block 2 slid in along +x, straight through block 1

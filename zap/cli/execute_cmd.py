@@ -16,6 +16,7 @@ from zap.assembly import load_assembly
 from zap.cli.common import console
 from zap.errors import ZapError
 from zap.execute import CellConfig, execute, read_plan, write_execution
+from zap.execute.film import RENDERERS
 from zap.execute.rehearse import rehearse_dir
 from zap.execute.run import NOTE, mates_of
 
@@ -39,6 +40,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     r.add_argument("dir", help="folder holding execution.json (from `zap execute`)")
     r.add_argument("--assembly", default=None, help="assembly folder (default: recorded in execution.json)")
     r.add_argument("--no-video", action="store_true", help="checks only")
+    r.add_argument("--renderer", choices=RENDERERS, default="auto",
+                   help="video renderer: MuJoCo's OpenGL one, the CPU ray caster, or auto (OpenGL "
+                        "when a context can be created, else CPU)")
     r.set_defaults(func=run_rehearse)
 
 
@@ -83,9 +87,9 @@ def run_execute(args: argparse.Namespace) -> int:
     return 0 if ok else 1
 
 
-def print_rehearsal(out: Path, assembly_dir: Path, film: bool) -> bool:
+def print_rehearsal(out: Path, assembly_dir: Path, film: bool, renderer: str = "auto") -> bool:
     assembly = load_assembly(assembly_dir)
-    report = rehearse_dir(out, assembly, mates_of(assembly), film=film)
+    report = rehearse_dir(out, assembly, mates_of(assembly), film=film, renderer=renderer)
     table = Table(title=f"{report['assembly']}: MuJoCo rehearsal")
     for col in ("step", "part", "reachable", "min clearance mm", "unexpected contacts",
                 "pose error mm", "drift mm", "welded for the drift"):
@@ -101,7 +105,7 @@ def print_rehearsal(out: Path, assembly_dir: Path, film: bool) -> bool:
     console.print(table)
     console.print(f"rehearsal: {out / 'rehearsal.json'} ({'clean' if report['clean'] else 'NOT clean'})")
     for kind, path in report["video"].items():
-        console.print(f"video ({kind}): {path}")
+        console.print(f"video ({kind}, {report['renderer']} renderer): {path}")
     return bool(report["clean"])
 
 
@@ -114,4 +118,5 @@ def run_rehearse(args: argparse.Namespace) -> int:
     assembly_dir = args.assembly or recorded
     if not assembly_dir:
         raise ZapError("the assembly folder is unknown", path=path, fix="pass --assembly DIR")
-    return 0 if print_rehearsal(out, Path(assembly_dir), film=not args.no_video) else 1
+    ok = print_rehearsal(out, Path(assembly_dir), film=not args.no_video, renderer=args.renderer)
+    return 0 if ok else 1

@@ -93,13 +93,19 @@ def grasps_from_above(mesh: trimesh.Trimesh, pose: np.ndarray) -> list[Grasp]:
     pads close across each horizontal axis of its footprint that the stroke spans, on
     the contacts at mid-height (at most 15 mm below the top), the gripper standing back
     so the fingertips stop :data:`TABLE_GAP` above the part's lowest point, as long as
-    the contacts stay on the pads (:func:`zap.verify.gripper.fingertip_reach`). Then the
+    the contacts stay on the pads (:func:`zap.verify.gripper.fingertip_reach`); the footprint
+    is that of the part above the fingertips (on a tall part, its top). Then the
     same closings slanted by :data:`TILT` about the closing line, held by the fingertips
     near the top: set down on its side, such a grasp is slanted, not level with the
     part's centre (a level grasp of a 40 mm wheel on its rim puts the palm into the table).
     """
     rot, shift = np.asarray(pose)[:3, :3], np.asarray(pose)[:3, 3]
     verts = np.asarray(mesh.vertices) @ rot.T + shift
+    low, top = float(verts[:, 2].min()), float(verts[:, 2].max())
+    contact = max((low + top) / 2, top - 0.015)
+    # the fingers straddle only what lies above their tips (at most TIP_TOP below the
+    # contacts): a tall part wider below (a lamp base's foot under its neck) is held there
+    verts = verts[verts[:, 2] >= contact - TIP_TOP]
     flat = verts[:, :2] - verts[:, :2].mean(axis=0)
     _, _, axes = np.linalg.svd(flat, full_matrices=False)  # the footprint's principal axes
     closings = [axes[0], axes[1]]
@@ -108,8 +114,6 @@ def grasps_from_above(mesh: trimesh.Trimesh, pose: np.ndarray) -> list[Grasp]:
         d = np.cos(phi) * axes[0] + np.sin(phi) * axes[1]
         if np.ptp(flat @ d) <= 1.02 * narrow:
             closings.append(d)
-    low, top = float(verts[:, 2].min()), float(verts[:, 2].max())
-    contact = max((low + top) / 2, top - 0.015)
     out, tilted = [], []
     for d in sorted(closings, key=lambda d: float(np.ptp(flat @ d))):
         along = flat @ d

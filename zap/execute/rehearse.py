@@ -35,6 +35,7 @@ from scipy.spatial.transform import Rotation
 
 from zap.assembly import Assembly
 from zap.execute.cell import CellConfig, CellModel, build_cell
+from zap.execute.film import frame_renderer
 from zap.execute.motions import TOUCH
 
 REHEARSAL_FORMAT = "zap.rehearsal/1"
@@ -89,26 +90,21 @@ class Replay:
     """Steps through an execution's samples on a cell model, collecting checks and frames."""
 
     def __init__(self, cell: CellModel, execution: dict, mates: set[frozenset[str]],
-                 camera: str = "overview", film: bool = True, size: tuple[int, int] = (360, 480)):
+                 camera: str = "overview", film: bool = True, size: tuple[int, int] = (360, 480),
+                 renderer: str = "auto"):
         self.cell = cell
         self.ex = execution
         self.mates = mates
         self.frames: list[np.ndarray] = []
-        self.renderer = None
-        self.camera = camera
-        if film:
-            try:
-                self.renderer = mujoco.Renderer(cell.model, *size)
-            except Exception as exc:  # no OpenGL at all: checks still run  # noqa: BLE001
-                self.film_error = f"{type(exc).__name__}: {exc}"
+        self.renderer, self.film_error = frame_renderer(cell.model, *size, camera, renderer) if film \
+            else (None, None)
         robot = sorted(cell.robot_geoms)
         cell.model.geom_margin[robot] = CLEARANCE_RANGE
 
     def _frame(self) -> None:
         if self.renderer is not None:
             mujoco.mj_forward(self.cell.model, self.cell.data)
-            self.renderer.update_scene(self.cell.data, camera=self.camera)
-            self.frames.append(self.renderer.render().copy())
+            self.frames.append(self.renderer.render(self.cell.data))
 
     def _check(self, seg: dict, carried: str | None, check: StepCheck) -> None:
         allowed = {frozenset(p) for p in seg["allowed_contacts"]}
@@ -200,8 +196,10 @@ def cell_config(execution: dict) -> CellConfig:
 
 
 def rehearse(assembly: Assembly, execution: dict, mates: set[frozenset[str]], film: bool = True,
-             config: CellConfig | None = None) -> tuple[list[StepCheck], list[np.ndarray]]:
-    """Replay every step; returns the per-step checks and the video frames."""
+             config: CellConfig | None = None, renderer: str = "auto",
+             ) -> tuple[list[StepCheck], list[np.ndarray], dict]:
+    """Replay every step; returns the per-step checks, the video frames and which renderer
+    filmed them (``renderer``: ``auto``, ``mujoco`` or ``cpu``, :mod:`zap.execute.film`)."""
     cfg = config or cell_config(execution)
     asm_pose = np.asarray(execution["cell"]["assembly_pose"])
     base = execution["base_part"]
@@ -212,7 +210,7 @@ def rehearse(assembly: Assembly, execution: dict, mates: set[frozenset[str]], fi
     for pid, pose in poses.items():
         cell.set_part(pid, pose)
     placed = {base: asm_pose}
-    replay = Replay(cell, execution, mates, film=film)
+    replay = Replay(cell, execution, mates, film=film, renderer=renderer)
     cell.set_arm(np.asarray(execution["home"]))
     film_clock = [0.0]
     checks = []
@@ -234,7 +232,10 @@ def rehearse(assembly: Assembly, execution: dict, mates: set[frozenset[str]], fi
                                                       {base, *step["hold"]}, welds)
     for seg in execution["final"]:
         replay.run_segment(seg, checks[-1] if checks else StepCheck(0, "", True, None), film_clock)
-    return checks, replay.frames
+    filmed = {} if replay.renderer is None else {"renderer": replay.renderer.name}
+    if replay.film_error:
+        filmed["opengl_error"] = replay.film_error
+    return checks, replay.frames, filmed
 
 
 def write_video(frames: list[np.ndarray], out_dir: Path, fps: float) -> dict[str, Path]:
@@ -258,18 +259,18 @@ def write_video(frames: list[np.ndarray], out_dir: Path, fps: float) -> dict[str
 
 
 def rehearse_dir(out_dir: Path, assembly: Assembly, mates: set[frozenset[str]], film: bool = True,
-                 speed: float = 2.0) -> dict:
+                 speed: float = 2.0, renderer: str = "auto") -> dict:
     """Rehearse ``out_dir/execution.json``; write ``rehearsal.json`` and the video beside it."""
     os.environ.setdefault("MUJOCO_GL", "egl")
     execution = json.loads((out_dir / "execution.json").read_text())
     execution["film_speed"] = speed
-    checks, frames = rehearse(assembly, execution, mates, film=film)
+    checks, frames, filmed = rehearse(assembly, execution, mates, film=film, renderer=renderer)
     files = write_video(frames, out_dir, RATE) if film else {}
     report = {"format": REHEARSAL_FORMAT, "assembly": execution["assembly"],
               "note": "kinematic replay in MuJoCo: tight fits cannot be simulated by convex contact; "
                       "not run on a real robot",
               "clean": bool(checks) and execution["success"] and all(c.clean for c in checks),
               "steps": [c.to_json() for c in checks],
-              "video": {k: str(v) for k, v in files.items()}, "video_speed": speed}
+              "video": {k: str(v) for k, v in files.items()}, "video_speed": speed, **filmed}
     (out_dir / "rehearsal.json").write_text(json.dumps(report, indent=1))
     return report

@@ -9,10 +9,10 @@ wrist 3 reaches its limit in a screw the gripper lets go, backs off, turns back 
 full revolution and grasps again at the same place (a wrist regrasp). Then the pick:
 the same grasp at the registered staging pose, checked with the gripper open (no
 finger into the table or the part) along the approach. If the plan's grasp cannot be
-used at the pick, the part is regrasped: picked by another grasp (the candidates of
-:func:`zap.execute.grasps.candidate_grasps`), set down in another stable pose on the
-regrasp spot where the plan's grasp is free, and picked again. Transfers between
-these are planned by OMPL with the part attached.
+used at the pick, the part is regrasped: set down on the regrasp spot in one or more
+stable poses, each time by another grasp, until the plan's grasp is free on it (the
+shortest chain in the regrasp graph, :mod:`zap.execute.regrasp`), and picked again.
+Transfers between these are planned by OMPL with the part attached.
 """
 
 from __future__ import annotations
@@ -38,6 +38,7 @@ from zap.execute.motions import (
     track,
 )
 from zap.execute.plan_input import PlanStep
+from zap.execute.regrasp import Broken, RegraspGraph, SetDown, find_chain, gripper_points
 from zap.execute.timing import time_movej, time_movel
 
 HOME = np.array([0.0, -np.pi / 2, np.pi / 2, -np.pi / 2, -np.pi / 2, 0.0])
@@ -47,8 +48,6 @@ STANDOFF = 0.08
 LIFT = 0.08
 #: Contact depth (m) of the closed gripper on its part beyond the squeeze: fingers in the part.
 PINCH_DEPTH = 0.004
-#: Stable resting poses tried for a regrasp.
-STABLE_POSES = 12
 #: Height (m) above the table the elbow and the wrists keep on a preferred IK branch.
 ARM_CLEARANCE = 0.05
 #: |wrist 3| (rad) beyond which a broken screw path is taken as wrist 3 at its limit.
@@ -84,6 +83,7 @@ class StepMotions:
     segments: list[Segment] = field(default_factory=list)
     pick_grasp: Grasp | None = None
     regrasps: list[str] = field(default_factory=list)
+    set_downs: list[SetDown] = field(default_factory=list)  # a regrasp's chain through stable poses
     failure: str | None = None
     planning_seconds: float = 0.0
     transfer_seconds: float = 0.0
@@ -389,67 +389,66 @@ class MotionPlanner:
                 out, turn, again, self._gripper(f"{label} wrist regrasp: close", again.q[-1],
                                                 grasp.closed_width, None, free)]
 
-    # ----- regrasp through a stable pose ---------------------------------------------------
+    # ----- regrasp through stable poses (zap.execute.regrasp) ------------------------------
+
+    def regrasp_graph(self, part: str, grasp: Grasp) -> RegraspGraph:
+        """The regrasp graph of ``part`` lying where it is now, toward the plan's ``grasp``."""
+        staged = self.poses[part]
+
+        def blocked(pose: np.ndarray, g: Grasp) -> str:
+            self.poses[part] = pose
+            self._apply_poses()
+            try:
+                return self._grasp_blocked(pose, g)
+            finally:
+                self.poses[part] = staged
+
+        return RegraspGraph(self.meshes[part], staged, np.array([*self.config.regrasp_xy, 0.0]), grasp,
+                            blocked, lambda width: gripper_points(self.cell, width))
 
     def _regrasp(self, part: str, grasp: Grasp, label: str, why: str,
                  motions: StepMotions) -> list[Segment]:
-        mesh = self.meshes[part]
-        spot = np.array([*self.config.regrasp_xy, 0.0])
-        transforms, _ = trimesh.poses.compute_stable_poses(mesh.convex_hull)
-        # poses in which the plan's grasp comes from above first: those leave its fingers clear
-        approach = np.asarray(grasp.approach)
-        transforms = sorted(transforms, key=lambda t: float((t[:3, :3] @ approach)[2]))
-        put_downs = []
-        for t in transforms[:STABLE_POSES]:
-            verts = np.asarray(mesh.vertices) @ t[:3, :3].T + t[:3, 3]
-            lo, hi = verts.min(axis=0), verts.max(axis=0)
-            pose = t.copy()
-            pose[:3, 3] += spot - np.array([(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, lo[2] - 0.0005])
-            put_downs.append(pose)
         staged = self.poses[part]
-        reasons: list[str] = []
-        for k, down in enumerate(put_downs):
-            # the plan's grasp must be usable on the part lying in this pose
-            self.poses[part] = down
-            self._apply_poses()
-            blocked = self._grasp_blocked(down, grasp)
-            if blocked:
-                reasons.append(f"pose {k + 1}: the plan's grasp is blocked there too ({blocked})")
-                continue
-            tried_here = len(reasons)
-            for alt in grasps_from_above(mesh, staged) + candidate_grasps(mesh):
-                self.poses[part] = down
-                self._apply_poses()
-                if self._grasp_blocked(down, alt):
-                    continue
-                self.poses[part] = staged
-                saved_q, saved_w = self.q.copy(), self.width
-                first = self._pick(part, alt, f"{label} regrasp pick")
-                if isinstance(first, str):
-                    continue
-                segs, q_lift = first
-                placed = self._place(part, alt, down, q_lift, f"{label} regrasp set-down")
-                if placed is None:
-                    reasons.append(f"pose {k + 1}: cannot set the part down ({self.place_failure})")
-                    self.q, self.width = saved_q, saved_w
-                    continue
-                self.q, self.width = placed[-1].q[-1], alt.open_width
-                self.poses[part] = down
-                second = self._pick(part, grasp, f"{label} pick after regrasp")
-                if isinstance(second, str):
-                    reasons.append(f"pose {k + 1}: {second}")
-                    self.q, self.width = saved_q, saved_w
-                    continue
-                motions.pick_grasp = alt
-                motions.regrasps.append(f"the plan's grasp cannot pick the staged part ({why}); "
-                                        f"picked by another grasp and set down in stable pose {k + 1}")
-                return [*segs, *placed, *second[0]]
-            if len(reasons) == tried_here:
-                reasons.append(f"pose {k + 1}: no other grasp both picks the staged part and is "
-                               f"free on the part in this pose")
+        graph = self.regrasp_graph(part, grasp)
+        found = find_chain(graph, lambda chain: self._carry_out(part, grasp, chain, label))
         self.poses[part] = staged
-        tried = "; ".join(dict.fromkeys(reasons)) or "no stable pose"
-        raise StepFailure(f"{label}: {why}; and no regrasp through a stable pose works ({tried})")
+        self._apply_poses()
+        if isinstance(found, str):
+            raise StepFailure(f"{label}: {why}; and no regrasp through stable poses works: {found}")
+        chain, segs = found
+        self.poses[part] = chain[-1].part_pose
+        motions.pick_grasp = chain[0].grasp
+        motions.set_downs = chain
+        motions.regrasps.append(f"the plan's grasp cannot pick the staged part ({why}); set down "
+                                f"{len(chain)} time(s), in stable pose "
+                                f"{', '.join(str(s.pose) for s in chain)}, then picked by the plan's grasp")
+        return segs
+
+    def _carry_out(self, part: str, grasp: Grasp, chain: list[SetDown], label: str) -> list[Segment] | Broken:
+        """The motions of a regrasp chain, then the pick by the plan's grasp; on a failure the
+        planner's state is restored and the broken link returned."""
+        saved = self.q.copy(), self.width, self.poses[part]
+        segs: list[Segment] = []
+
+        def broken(link: int, stage: str, reason: str) -> Broken:
+            self.q, self.width, self.poses[part] = saved[0], saved[1], saved[2]
+            return Broken(link, stage, reason)
+
+        for k, down in enumerate(chain):
+            picked = self._pick(part, down.grasp, f"{label} regrasp {k + 1} pick")
+            if isinstance(picked, str):
+                return broken(k, "pick", picked)
+            placed = self._place(part, down.grasp, down.part_pose, picked[1],
+                                 f"{label} regrasp {k + 1} set-down")
+            if placed is None:
+                return broken(k, "set-down", self.place_failure)
+            segs += [*picked[0], *placed]
+            self.q, self.width = placed[-1].q[-1], down.grasp.open_width
+            self.poses[part] = down.part_pose
+        final = self._pick(part, grasp, f"{label} pick after regrasp")
+        if isinstance(final, str):
+            return broken(len(chain), "pick", final)
+        return [*segs, *final[0]]
 
     def _grasp_blocked(self, part_pose: np.ndarray, grasp: Grasp) -> str:
         """Why the open gripper cannot stand at ``grasp`` on a part at ``part_pose`` ('' if it can)."""
@@ -462,6 +461,8 @@ class MotionPlanner:
             hits = self.state.collisions(q, grasp.open_width, None, set())
             if not hits:
                 return ""
+            if any("gripper" in (a, b) and "robot" not in (a, b) for a, b, _ in hits):
+                break  # the gripper stands at the same pose on every branch: it collides on all
         return format_contacts(hits)
 
     def _place(self, part: str, grasp: Grasp, down: np.ndarray, q_lift: np.ndarray,

@@ -74,6 +74,7 @@ class RenderConfig:
     specular: float = 0.25
     shininess: float = 40.0
     table_margin: float = 0.35  # table extends this fraction of the layout size beyond it
+    table: bool = True  # draw the analytic table at z = 0 (off when a scene models its own)
 
 
 @dataclass
@@ -102,11 +103,14 @@ def table_texture(points: np.ndarray) -> np.ndarray:
 class SceneRenderer:
     """The parts of one scene in the table frame, ready to be seen from any camera."""
 
-    def __init__(self, meshes: list[trimesh.Trimesh], config: RenderConfig | None = None):
+    def __init__(self, meshes: list[trimesh.Trimesh], config: RenderConfig | None = None,
+                 colours: np.ndarray | None = None):
+        """``colours`` (one RGB in [0, 1] per mesh) replace the parts' distinct colours."""
         self.config = config or RenderConfig()
         self.mesh = trimesh.util.concatenate(meshes)
         self.face_part = np.repeat(np.arange(len(meshes)), [len(m.faces) for m in meshes])
-        self.colours = np.array([part_colour(i) for i in range(len(meshes))])
+        self.colours = np.array([part_colour(i) for i in range(len(meshes))]) if colours is None \
+            else np.asarray(colours, dtype=float)
         self.intersector = RayMeshIntersector(self.mesh)
         lo, hi = self.mesh.bounds
         grow = self.config.table_margin * float(np.max(hi[:2] - lo[:2]))
@@ -132,7 +136,7 @@ class SceneRenderer:
         with np.errstate(divide="ignore", invalid="ignore"):
             t_table = np.where(dirs[:, 2] < 0, -eye[2] / dirs[:, 2], np.inf)
         table_pts = eye + dirs * np.where(np.isfinite(t_table), t_table, 0.0)[:, None]
-        on_table = (~hit & np.isfinite(t_table)
+        on_table = (~hit & np.isfinite(t_table) & cfg.table
                     & np.all((table_pts[:, :2] >= self.table[0]) & (table_pts[:, :2] <= self.table[1]),
                              axis=1))
         t[on_table] = t_table[on_table]
