@@ -36,26 +36,34 @@ from zap.execute.motions import TOUCH
 #: Set-downs a chain may make before the plan's grasp picks the part.
 MAX_SET_DOWNS = 3
 #: Chains whose motions are planned before the regrasp gives up.
-MAX_CHAINS = 6
+MAX_CHAINS = 12
 #: Stable poses that are nodes of the graph: the most probable, and those in which the plan's
 #: grasp comes most from above.
 STABLE_POSES, GOAL_POSES = 12, 4
 #: Height (m) above the table of a set-down part's lowest point (it is released, then rests).
 SET_DOWN_GAP = 0.0005
+#: Turns (degrees) about the vertical of each stable pose at the spot: which way a grasp faces
+#: the arm decides whether the arm reaches it without folding into itself.
+YAWS = (0.0, 90.0, 180.0, 270.0)
 
 
 @dataclass(frozen=True)
 class SetDown:
-    """One link of a chain: the part carried by ``grasp`` and set down in stable pose ``pose``
-    (1-based, in the order of :func:`stable_poses`) at ``part_pose`` (cell frame)."""
+    """One link of a chain: the part carried by ``grasp`` and set down at ``part_pose`` (cell
+    frame), in stable pose ``pose`` (1-based, in the order of :func:`stable_poses`) turned by
+    ``yaw`` degrees about the vertical."""
 
     pose: int
+    yaw: float
     part_pose: np.ndarray
     grasp: Grasp
 
     def to_json(self) -> dict:
-        return {"stable_pose": self.pose, "part_pose": np.round(self.part_pose, 6).tolist(),
-                "grasp": self.grasp.to_json()}
+        return {"stable_pose": self.pose, "yaw_deg": self.yaw,
+                "part_pose": np.round(self.part_pose, 6).tolist(), "grasp": self.grasp.to_json()}
+
+    def __str__(self) -> str:
+        return f"{self.pose}" + (f" (turned {self.yaw:.0f}°)" if self.yaw else "")
 
 
 @dataclass(frozen=True)
@@ -69,12 +77,13 @@ class Broken:
 
 
 def stable_poses(mesh: trimesh.Trimesh, spot: np.ndarray, approach: np.ndarray | None = None,
-                 count: int = STABLE_POSES, toward: int = GOAL_POSES) -> list[np.ndarray]:
+                 count: int = STABLE_POSES, toward: int = GOAL_POSES,
+                 ) -> list[tuple[int, float, np.ndarray]]:
     """The part's ``count`` most probable resting poses on the table, then the ``toward`` others
-    in which ``approach`` (a direction in the part frame) points most downward, footprints
-    centred on ``spot``. Why both: a round part has dozens of poses lying on its side (a bulb
-    has 175), and the pose the plan's grasp needs (the bulb on its end) is rarely among the
-    most probable."""
+    in which ``approach`` (a direction in the part frame) points most downward, each turned by
+    every :data:`YAWS`, footprints centred on ``spot``: (pose number, yaw, pose). Why both: a
+    round part has dozens of poses lying on its side (a bulb has 175), and the pose the
+    plan's grasp needs (the bulb on its end) is rarely among the most probable."""
     transforms, _ = trimesh.poses.compute_stable_poses(mesh.convex_hull)
     chosen = list(range(min(count, len(transforms))))
     if approach is not None:
@@ -82,13 +91,16 @@ def stable_poses(mesh: trimesh.Trimesh, spot: np.ndarray, approach: np.ndarray |
                       key=lambda k: float((transforms[k][:3, :3] @ np.asarray(approach))[2]))
         chosen += rest[:toward]
     out = []
-    for t in (transforms[k] for k in chosen):
-        verts = np.asarray(mesh.vertices) @ t[:3, :3].T + t[:3, 3]
-        lo, hi = verts.min(axis=0), verts.max(axis=0)
-        pose = np.array(t, dtype=float)
-        pose[:3, 3] += np.asarray(spot) - np.array([(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2,
-                                                    lo[2] - SET_DOWN_GAP])
-        out.append(pose)
+    for number, k in enumerate(chosen, start=1):
+        for yaw in YAWS:
+            turn = np.eye(4)
+            turn[:3, :3] = trimesh.transformations.rotation_matrix(np.radians(yaw), [0, 0, 1])[:3, :3]
+            pose = turn @ np.asarray(transforms[k], dtype=float)
+            verts = np.asarray(mesh.vertices) @ pose[:3, :3].T + pose[:3, 3]
+            lo, hi = verts.min(axis=0), verts.max(axis=0)
+            pose[:3, 3] += np.asarray(spot) - np.array([(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2,
+                                                        lo[2] - SET_DOWN_GAP])
+            out.append((number, yaw, pose))
     return out
 
 
@@ -121,7 +133,9 @@ class RegraspGraph:
 
     def __init__(self, mesh: trimesh.Trimesh, staged: np.ndarray, spot: np.ndarray, plan_grasp: Grasp,
                  blocked: Callable[[np.ndarray, Grasp], str], points: Callable[[float], np.ndarray]):
-        self.nodes = [np.asarray(staged, dtype=float), *stable_poses(mesh, spot, plan_grasp.approach)]
+        resting = stable_poses(mesh, spot, plan_grasp.approach)
+        self.nodes = [np.asarray(staged, dtype=float), *(pose for _, _, pose in resting)]
+        self.labels = [(0, 0.0), *((n, yaw) for n, yaw, _ in resting)]  # (stable pose, yaw) per node
         self.plan_grasp = plan_grasp
         # grasps from above the part as it lies at each node first (they leave the table
         # clear there), then the part's box and antipodal grasps
@@ -133,7 +147,7 @@ class RegraspGraph:
         self._free: dict[tuple[int, Grasp], bool] = {}
         self._widths: dict[float, np.ndarray] = {}
         self.dead_picks: set[tuple[int, Grasp]] = set()
-        self.dead_set_downs: set[tuple[int, int, Grasp]] = set()
+        self.dead_set_downs: set[tuple[int, Grasp]] = set()
         self.dead_goals: set[int] = set()
         self.tests = {"table": 0, "cell": 0}
 
@@ -171,7 +185,7 @@ class RegraspGraph:
                     if (u, grasp) in self.dead_picks or not self.free(u, grasp):
                         continue
                     for v in range(1, len(self.nodes)):
-                        if v in parent or (u, v, grasp) in self.dead_set_downs or not self.free(v, grasp):
+                        if v in parent or (v, grasp) in self.dead_set_downs or not self.free(v, grasp):
                             continue
                         parent[v] = (u, grasp)
                         following.append(v)
@@ -192,7 +206,9 @@ class RegraspGraph:
         return out[::-1]
 
     def drop(self, chain: list[tuple[Grasp, int]], broken: Broken) -> None:
-        """Remove the link that could not be carried out, so the next search avoids it."""
+        """Remove what could not be carried out, so the next search avoids it: picking the part
+        at a node by a grasp, or setting it down at a node by a grasp (the lowering and the
+        retreat depend on those two only; a failed transfer is dropped with them too)."""
         if broken.link >= len(chain):
             self.dead_goals.add(chain[-1][1])
             return
@@ -201,19 +217,22 @@ class RegraspGraph:
         if broken.stage == "pick":
             self.dead_picks.add((u, grasp))
         else:
-            self.dead_set_downs.add((u, v, grasp))
+            self.dead_set_downs.add((v, grasp))
 
     def summary(self) -> str:
         """Where the plan's grasp is free and which poses a grasp of the staged part reaches."""
         goals = [v for v in range(1, len(self.nodes)) if self.free(v, self.plan_grasp)]
         reached = sorted({v for g in self.grasps if self.free(0, g)
                           for v in range(1, len(self.nodes)) if self.free(v, g)})
-        return (f"{len(self.nodes) - 1} stable poses; the plan's grasp is free in "
-                f"{_poses(goals)}; one grasp of the staged part sets it down in {_poses(reached)}")
+        return (f"{self.labels[-1][0]} stable poses, {len(YAWS)} turns each; the plan's grasp is free "
+                f"in {self._poses(goals)}; one grasp of the staged part sets it down in "
+                f"{self._poses(reached)}")
 
+    def _poses(self, nodes: list[int]) -> str:
+        return "pose " + ", ".join(dict.fromkeys(str(self.labels[v][0]) for v in nodes)) if nodes else "none"
 
-def _poses(nodes: list[int]) -> str:
-    return "pose " + ", ".join(map(str, nodes)) if nodes else "none"
+    def set_down(self, grasp: Grasp, node: int) -> SetDown:
+        return SetDown(*self.labels[node], self.nodes[node], grasp)
 
 
 def find_chain(graph: RegraspGraph, carry_out: Callable[[list[SetDown]], list | Broken],
@@ -229,12 +248,12 @@ def find_chain(graph: RegraspGraph, carry_out: Callable[[list[SetDown]], list | 
         links = graph.shortest_chain(max_set_downs)
         if links is None:
             break
-        chain = [SetDown(v, graph.nodes[v], grasp) for grasp, v in links]
+        chain = [graph.set_down(grasp, v) for grasp, v in links]
         result = carry_out(chain)
         if not isinstance(result, Broken):
             return chain, result
         graph.drop(links, result)
-        failures.append(f"{len(chain)} set-down(s) via pose {', '.join(str(s.pose) for s in chain)}: "
+        failures.append(f"{len(chain)} set-down(s) via pose {', '.join(map(str, chain))}: "
                         f"{result.reason}")
     tried = "; ".join(dict.fromkeys(failures))
     return (f"no chain of at most {max_set_downs} set-downs works ({graph.summary()}"

@@ -421,7 +421,7 @@ class MotionPlanner:
         motions.set_downs = chain
         motions.regrasps.append(f"the plan's grasp cannot pick the staged part ({why}); set down "
                                 f"{len(chain)} time(s), in stable pose "
-                                f"{', '.join(str(s.pose) for s in chain)}, then picked by the plan's grasp")
+                                f"{', '.join(map(str, chain))}, then picked by the plan's grasp")
         return segs
 
     def _carry_out(self, part: str, grasp: Grasp, chain: list[SetDown], label: str) -> list[Segment] | Broken:
