@@ -32,6 +32,14 @@ Beyond the paper (each in :class:`SearchOptions`, so the gain can be measured):
   any cell), and a part ``blocked`` by a set with the table
   aside (:func:`~zap.verify.verdict.blockers_in_any_cell`) is a nogood under every base
   and orientation, not only the cell that found it.
+* ``goal_check`` — before searching a (base, orientation) cell, ask the twin once whether
+  the finished product can stand in it at all (every part above the table, the whole at
+  rest with the holders: true of the last step of any plan there); a cell that fails is
+  dead for one verifier call, not for the many a search spends before it meets the part
+  below the table.
+* ``unstable`` verdicts (with ``learn_order``) — a part found unstable on a placed set waits,
+  below that set, until a part it likely mates with (the dossiers) has been placed since:
+  nothing else placed can carry it, so asking again would most likely be wasted.
 * ``restarts`` — :func:`zap.planner.entry.plan` splits the budget into Luby-length
   runs over the ranked bases (:mod:`zap.planner.restarts`); this search keeps what it
   learned between runs.
@@ -44,6 +52,7 @@ from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import Any
 
+from zap.ids import natural_key
 from zap.parser.schema import DossierSet
 from zap.planner.budget import Meter
 from zap.planner.history import HistoryLog
@@ -71,13 +80,14 @@ class SearchOptions:
     restarts: bool = False
     #: verifier calls of a Luby unit; 0 means the number of parts
     restart_unit: int = 0
+    goal_check: bool = False
 
     def to_json(self) -> dict[str, Any]:
         return {"backjump": self.backjump, "memo": self.memo,
                 "dead_end_check": self.dead_end_check, "dead_end_limit": self.dead_end_limit,
                 "rerank": self.rerank, "learn_order": self.learn_order,
                 "reuse_verdicts": self.reuse_verdicts, "restarts": self.restarts,
-                "restart_unit": self.restart_unit}
+                "restart_unit": self.restart_unit, "goal_check": self.goal_check}
 
 
 @dataclass(frozen=True)
@@ -181,6 +191,11 @@ class Search:
         #: nogoods from blocked verdicts that hold in every cell (physics on: per-cell
         #: nogoods are in ``self.nogoods``)
         self.cell_free_nogoods: list[tuple[frozenset[str], str]] = []
+        #: (base, orientation) -> the twin's goal verdict (``goal_check``), asked once per cell
+        self.goals: dict[tuple[str, str], Any] = {}
+        #: (scope, part) -> the largest placed set the part was found unstable on
+        self.unstable: dict[tuple[str, str], frozenset[str]] = {}
+        self.mates = likely_mates(dossiers)
 
     def enter(self, base: str, orientation: str | None) -> None:
         """Search from ``base`` in ``orientation`` (None: the verifier ignores the cell)."""
@@ -201,6 +216,12 @@ class Search:
         states are neither dead nor kept.
         """
         self.enter(base, orientation)
+        goal = self._goal(base, orientation)
+        if goal is not None and not goal.feasible:
+            parts = ", ".join(sorted(goal.parts, key=natural_key))
+            return SearchOutcome(False, base, [], self._failure(
+                FailureKind.EXHAUSTED, f"the finished product on base {base} with {orientation} "
+                                       f"up is {goal.reason}: {parts}"), orientation=orientation)
         stack = [self._node(None, frozenset({base}), (), None, base)]
         deepest, progress_at = 0, self.meter.verifier_calls
         while stack:
@@ -262,6 +283,22 @@ class Search:
 
     # -- pieces -------------------------------------------------------------------------
 
+    def _goal(self, base: str, orientation: str | None) -> Any:
+        """The twin's verdict on the finished product in this cell (one verifier call, the
+        first time a cell is entered); None when the method or the verifier has none."""
+        ask = getattr(self.verifier, "check_goal", None)
+        if not self.options.goal_check or orientation is None or not callable(ask):
+            return None
+        key = (base, orientation)
+        if key not in self.goals:
+            self.meter.spend_verifier_call()
+            self.goals[key] = goal = ask(base, orientation)
+            self.history.record("goal", base=base, orientation=orientation,
+                                cell=f"{base}@{orientation}", call=self.meter.verifier_calls,
+                                feasible=goal.feasible, reason=str(goal.reason),
+                                parts=sorted(goal.parts, key=natural_key))
+        return self.goals[key]
+
     def _node(self, parent: _Node | None, placed: frozenset[str], sequence: tuple[str, ...],
               step: PlacedStep | None, base: str) -> _Node:
         node_id = self.history.new_node(parent.id if parent else None, placed, sequence, base)
@@ -311,6 +348,9 @@ class Search:
         facts = self.precedence
         order, moved = facts.linear_extension([p.part for p in proposals], node.placed,
                                               self.scope)
+        unsupported = {part: self.unstable[(self.scope, part)] for part in order
+                       if self._awaits_support(part, node.placed)}
+        order = [p for p in order if p not in unsupported] + [p for p in order if p in unsupported]
         by_part = {p.part: p for p in proposals}
         out = []
         for part in order:
@@ -318,6 +358,9 @@ class Search:
             notes = []
             if part in moved:
                 notes.append(f"waits for {', '.join(moved[part])} (learned order)")
+            if part in unsupported:
+                notes.append(f"was unstable on {len(unsupported[part])} of these parts; waits for "
+                             f"a likely mate to carry it (learned)")
             risk = facts.at_risk(part, node.placed, self.scope)
             if risk is not None:
                 notes.append(f"at risk: {risk.part} was {risk.reason} by "
@@ -327,6 +370,12 @@ class Search:
             p = Proposal(part, p.score, "; ".join([*notes, p.rationale]), risk is not None)
             out.append(p)
         return out
+
+    def _awaits_support(self, part: str, placed: frozenset[str]) -> bool:
+        """``part`` was unstable on a subset of ``placed`` and none of the parts placed
+        since is a likely mate of it (without dossiers no part is known to be one)."""
+        before = self.unstable.get((self.scope, part))
+        return before is not None and before <= placed and not (placed - before) & self.mates.get(part, set())
 
     def _verify(self, node: _Node, part: str) -> VerdictLike:
         key = (part, node.placed, self.base, self.orientation)
@@ -345,6 +394,10 @@ class Search:
         self.proposer.observe(part, node.placed, verdict.feasible, reason, blockers)
         if not verdict.feasible:
             self.failures.append(Failure(part, node.placed, reason, blockers))
+        if reason is Reason.UNSTABLE:
+            before = self.unstable.get((self.scope, part), frozenset())
+            if before <= node.placed:
+                self.unstable[(self.scope, part)] = node.placed
         self.history.record("verify", node=node.id, part=part, call=self.meter.verifier_calls,
                             feasible=verdict.feasible, reason=reason.value,
                             blockers=sorted(blockers), verdict=verdict.to_json())
@@ -465,6 +518,17 @@ class Search:
 
     def _failure(self, kind: FailureKind, reason: str, **extra: Any) -> SearchFailure:
         return SearchFailure(kind, reason, list(self.deepest), **extra)
+
+
+def likely_mates(dossiers: DossierSet | None) -> dict[str, set[str]]:
+    """Who likely mates with whom, from the implicit manual (empty without dossiers)."""
+    mates: dict[str, set[str]] = {}
+    if dossiers is None:
+        return mates
+    for m in dossiers.manual.relations.likely_mates:
+        mates.setdefault(m.a, set()).add(m.b)
+        mates.setdefault(m.b, set()).add(m.a)
+    return mates
 
 
 def check(verifier: VerifierLike, part: str, placed: frozenset[str], base: str | None,

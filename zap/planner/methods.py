@@ -16,10 +16,11 @@ from zap.errors import ZapError
 from zap.planner.ida import SearchOptions
 
 #: issue 17's guidance: learned precedence, verdict reuse, restarts over (base, orientation)
-#: cells. Not the early dead-end check: with the physical twin its checks of at-risk parts
+#: cells, and a goal check per cell (its finished product above the table and at rest).
+#: Not the early dead-end check: with the physical twin its checks of at-risk parts
 #: cost more calls than the dead ends they found (Hard tier, median calls per part 4.73
 #: with it, 3.82 without, every tier's cases solved as well or better; docs/planner.md).
-GUIDED = SearchOptions(learn_order=True, reuse_verdicts=True, restarts=True)
+GUIDED = SearchOptions(learn_order=True, reuse_verdicts=True, restarts=True, goal_check=True)
 
 
 class Loop(StrEnum):
@@ -114,14 +115,15 @@ def get_method(method: str | Method) -> Method:
 
 def markdown_table() -> str:
     """The registry as the Markdown table docs/planner.md carries (a test keeps them equal)."""
-    rows = ["| method | loop | backjump, memo, dead-end check | learned order, verdict reuse, restarts "
-            "| proposer | images | dossiers | what it is |",
+    rows = ["| method | loop | backjump, memo, dead-end check | learned order, verdict reuse, restarts, "
+            "goal check | proposer | images | dossiers | what it is |",
             "|---|---|---|---|---|---|---|---|"]
     for m in METHODS.values():
         s = m.search
         switches, guidance = (", ".join("on" if x else "off" for x in flags) if m.loop is Loop.IDA
                               else "-" for flags in ((s.backjump, s.memo, s.dead_end_check),
-                                                     (s.learn_order, s.reuse_verdicts, s.restarts)))
+                                                     (s.learn_order, s.reuse_verdicts, s.restarts,
+                                                      s.goal_check)))
         rows.append(f"| `{m.name}` | {m.loop.value} | {switches} | {guidance} | {m.proposer.value} | "
                     f"{'yes' if m.images else 'no'} | {'yes' if m.dossiers else 'no'} | {m.summary} |")
     return "\n".join(rows)

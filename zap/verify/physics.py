@@ -111,6 +111,12 @@ class Physics:
             self._table_motion[key] = depth > self.v.penetration_tolerance
         return self._table_motion[key]
 
+    def below_table(self, part: str, base: str, orientation: Orientation) -> bool:
+        """Does ``part`` in its assembled pose reach below the table under ``base``? Then no
+        insertion of it can end clear of the table in this cell, whatever is placed."""
+        depth = self.table(base, orientation).depth_below(self._hull(part))
+        return depth > self.v.penetration_tolerance
+
     def _hull(self, part: str) -> np.ndarray:
         if part not in self._hulls:
             mesh = self.v.assembly.parts[part].mesh

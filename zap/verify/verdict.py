@@ -104,6 +104,22 @@ class Verdict:
         }
 
 
+@dataclass(frozen=True)
+class GoalVerdict:
+    """Answer of ``Verifier.check_goal(base, orientation)``: may the finished product stand in
+    this cell at all? ``parts`` are the parts below the table (reason ``below_table``) or
+    those that would move even with the holders (``unstable``); empty when feasible."""
+
+    feasible: bool
+    reason: Reason
+    parts: frozenset[str] = frozenset()
+    orientation: str | None = None
+
+    def to_json(self) -> dict:
+        return {"feasible": self.feasible, "reason": Reason(self.reason).value,
+                "parts": sorted(self.parts, key=natural_key), "orientation": self.orientation}
+
+
 def minimal_hitting_set(sets: list[frozenset[str]]) -> frozenset[str]:
     """An inclusion-minimal set meeting every set: greedy cover, then drop what is redundant."""
     chosen: list[str] = []

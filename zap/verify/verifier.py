@@ -31,7 +31,7 @@ from zap.verify.parts import SampledParts
 from zap.verify.physics import Physics
 from zap.verify.relation import BlockingRelation
 from zap.verify.sweep import penetration_depth
-from zap.verify.verdict import TABLE, Reason, Screw, Verdict, minimal_hitting_set
+from zap.verify.verdict import TABLE, GoalVerdict, Reason, Screw, Verdict, minimal_hitting_set
 
 #: How far past the placed parts' box the approach pose of a path starts (x contact tolerance).
 APPROACH_MARGIN = 4.0
@@ -134,6 +134,32 @@ class Verifier:
         else:
             self.compute_seconds += time.perf_counter() - started
         return verdict
+
+    def check_goal(self, base: str, orientation: str | None = None) -> GoalVerdict:
+        """May the finished product, clamped by ``base`` with ``orientation`` up, stand in the
+        cell: every part above the table, and the whole at rest with the cell's holders?
+
+        Both are true of the last step of any plan in this cell (its sub-assembly is the
+        product, its part in its assembled pose), so a cell failing here has no plan at
+        all. One check says so, where a search would find it out part by part, often
+        only after placing most of them (a chest's feet below the carcass it stands on).
+        """
+        base = self._id(base)
+        up = orientation or self.orientations()[0]
+        if up is None:
+            return GoalVerdict(True, Reason.OK)
+        cell = Orientation(up)
+        self.calls += 1
+        ids = sorted(self.assembly.ids, key=natural_key)
+        if self.config.table:
+            under = frozenset(p for p in ids if p != base and self.physics.below_table(p, base, cell))
+            if under:
+                return GoalVerdict(False, Reason.BELOW_TABLE, under, up)
+        if self.config.stability:
+            held, moving = self.physics.stability(frozenset(ids), base, cell)
+            if held is None:
+                return GoalVerdict(False, Reason.UNSTABLE, moving, up)
+        return GoalVerdict(True, Reason.OK, orientation=up)
 
     def check_sequence(self, order: list[str], orientation: str | None = None) -> list[Verdict]:
         """Check every step of an assembly order; the first id is the base (placed empty)."""
