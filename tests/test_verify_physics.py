@@ -312,3 +312,36 @@ def test_identical_parts_share_their_grasps_moved_and_a_turned_copy_does_not(tmp
     assert [g.center.tolist() for g in shared] == \
         [(g.center + offset).tolist() for g in v.physics.grasps("a")]
     assert v.check("b", ["plate"], base="plate").grasp is not None
+
+
+def test_the_goal_check_names_the_parts_below_the_table_and_refutes_only_that_cell(tmp_path):
+    # A table: clamped by its top upright, the legs stand below the top's lowest point, so no
+    # order can finish there; upside down the finished table rests on its top.
+    top = box([-60, -40, 100], [60, 40, 110])
+    legs = {}
+    for n, (x, y) in enumerate([(-50, -30), (40, -30), (-50, 20), (40, 20)]):
+        leg = box([x, y, 0], [x + 10, y + 10, 105])
+        top = top - leg
+        legs[f"leg{n}"] = leg
+    asm = assembly("table", top=top, **legs)
+    v = Verifier(asm, VerifierConfig(), cache_dir=tmp_path)
+    upright = v.check_goal("top", "+z")
+    assert not upright.feasible and upright.reason == Reason.BELOW_TABLE
+    assert upright.parts == frozenset(legs)
+    flipped = v.check_goal("top", "-z")
+    assert flipped.feasible and flipped.reason == Reason.OK and not flipped.parts
+    # the same answer a full plan's last step gets in each cell
+    order = ["top", *sorted(legs)]
+    assert not v.check_sequence(order, orientation="+z")[-1].feasible
+    assert all(verdict.feasible for verdict in v.check_sequence(order, orientation="-z"))
+
+
+
+def test_the_goal_check_says_when_the_finished_product_cannot_rest_without_a_holder(tmp_path):
+    # a beam on the base's one post, nothing under its other end: finished, it tips
+    base = box([-100, -20, -10], [100, 20, 0]) + box([-70, -10, 0], [-50, 10, 40])
+    asm = assembly("cantilever", base=base, beam=box([-80, -10, 40], [80, 10, 50]))
+    tips = Verifier(asm, VerifierConfig(), cache_dir=tmp_path / "a").check_goal("base", "+z")
+    assert not tips.feasible and tips.reason == Reason.UNSTABLE and tips.parts == {"beam"}
+    held = Verifier(asm, VerifierConfig(holders=1), cache_dir=tmp_path / "b")
+    assert held.check_goal("base", "+z").feasible  # a cell with one holder keeps it there

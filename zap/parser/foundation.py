@@ -7,7 +7,9 @@ adds explainable terms, each a ratio so scale does not matter:
 
 * ``size``: carved volume / the kit's largest, and footprint (d0 * d1) / the largest;
 * ``container``: a wide *floored* recess (socket) that other parts go into:
-  housings, trays, boxes, seats and table tops;
+  housings, trays, boxes, seats and table tops; weighted by the footprint share, since
+  a container much smaller than the kit's largest part (a drawer beside its chest's
+  carcass, a cup on a tray) goes into something rather than carrying it;
 * ``receives``: how many other parts (a group of identical ones counts once) have a
   plug whose size fits one of its receivers (plug, receiver and fit as
   :mod:`zap.mating` defines them: a tapped bore receives, a bolt's thread plugs);
@@ -104,10 +106,11 @@ def base_terms(parts: dict[str, Part]) -> dict[str, dict[str, float]]:
             terms[pid] = {"unobserved": -10.0}  # barely observed: nothing to build on
             continue
         container, sleeve = _openings(phys, faces)
+        foot = phys.obb_dims[0] * phys.obb_dims[1] / max_foot
         terms[pid] = {
             "volume": W_VOLUME * phys.volume / max_volume,
-            "footprint": W_FOOTPRINT * phys.obb_dims[0] * phys.obb_dims[1] / max_foot,
-            "container": W_CONTAINER * container, "sleeve": W_SLEEVE * sleeve,
+            "footprint": W_FOOTPRINT * foot,
+            "container": W_CONTAINER * container * foot, "sleeve": W_SLEEVE * sleeve,
             "receives": W_RECEIVES * min(_received(pid, parts), MAX_RECEIVES),
             "copies": W_COPIES * (phys.duplicate_group is not None)}
     return terms

@@ -17,9 +17,9 @@ from zap.mating import FACE_FACE, Feature, Role
 #: Bumped to 2 when the implicit manual gained ``base_ranking`` (issue 11).
 DOSSIERS_FORMAT = "zap.dossiers/2"
 #: Bumped when the parser measures or detects differently (same format, other answers:
-#: revision 2 measures large thin parts lying flat), so that dossiers cached by older code
-#: are parsed again.
-PARSER_REVISION = 2
+#: revision 2 measures large thin parts lying flat, revision 3 weighs a container by its
+#: footprint in the base ranking), so that dossiers cached by older code are parsed again.
+PARSER_REVISION = 3
 
 
 class Strict(BaseModel):
