@@ -7,6 +7,7 @@ rotation and translation errors) per family and size.
     .venv/bin/python benchmarks/perception.py --real-parts [--clean]   # per part, the real assets
     .venv/bin/python benchmarks/perception.py --whole-suite LOG.jsonl [--clean] [--stride 3]
     .venv/bin/python benchmarks/perception.py --folders DIR,DIR,...   # built assemblies, noise on/off
+    .venv/bin/python benchmarks/perception.py --cached-suite SUITE [--obs-cache .zap-cache/obs]
 
 Observations are rendered with the D435-like noise model (``DepthNoise()``, 8 frames per camera,
 filtered) unless ``--clean``.
@@ -530,6 +531,62 @@ def section_real_parts(noise: bool) -> None:
     console.print(table)
 
 
+def section_cached_suite(suite: Path, cache: Path) -> None:
+    """Identity and pose on a built suite from the observations a benchmark run cached
+    (``zap bench run`` observes each assembly once, D435-like noise on, into
+    ``.zap-cache/obs``): every scene whose folder is stamped with this code's
+    ``OBSERVE_VERSION``; per tier and family. Times are not cached (see ``--whole-suite``)."""
+    import json
+
+    from zap.perception import OBSERVE_VERSION
+
+    meta = json.loads((suite / "suite.json").read_text())["assemblies"]
+    rows, stale = [], []
+    for entry in meta:
+        assembly = load_assembly(suite / entry["path"])
+        folder = cache / f"{assembly.name}-{assembly.mesh_digest()[:12]}-d435"
+        stamp = folder / "mesh_digest.txt"
+        if not stamp.exists() or f"observe-v{OBSERVE_VERSION}" not in stamp.read_text():
+            stale.append(entry["name"])
+            continue
+        seg = json.loads((folder / "observations.json").read_text())["segmentation"]
+        assoc = seg["association"]
+        instances = [i for i in assoc["instances"] if i.get("truth") is not None]
+        rows.append({"tier": entry["tier"], "family": entry["family"], "parts": seg["parts"],
+                     "correct": sum(bool(i["correct_id"]) for i in instances),
+                     "add_s_rel": [i["add_s_rel"] for i in instances if i["correct_id"]],
+                     "pose_ok": sum(bool(i.get("pose_correct")) for i in instances),
+                     "failed": bool(assoc["errors"] or seg["merged"] or seg["split"] or seg["missed"]),
+                     **{k: len(assoc[k]) for k in ("unmatched", "unseen_parts", "wrong_id", "ambiguous")},
+                     **{k: seg[k] for k in ("missed", "merged", "split")}})
+    table = Table(title=f"{suite.name}: {len(rows)} of {len(meta)} scenes observed by this code "
+                        f"(noise on), from {cache}")
+    for col in ("tier / family", "scenes", "parts", "identity acc", "ADD-S/d median", "ADD-S/d p90",
+                "pose recall", "missed", "merged", "split", "wrong id", "unmatched", "failed scenes"):
+        table.add_column(col, justify="right")
+
+    def add(label: str, sel: list[dict]) -> None:
+        parts = sum(r["parts"] for r in sel)
+        adds = [a for r in sel for a in r["add_s_rel"]]
+        table.add_row(label, str(len(sel)), str(parts),
+                      f"{sum(r['correct'] for r in sel) / max(parts, 1):.3f}",
+                      f"{np.median(adds):.3f}" if adds else "-",
+                      f"{np.percentile(adds, 90):.3f}" if adds else "-",
+                      f"{sum(r['pose_ok'] for r in sel) / max(parts, 1):.3f}",
+                      *(str(sum(r[k] for r in sel)) for k in ("missed", "merged", "split", "wrong_id",
+                                                             "unmatched")),
+                      str(sum(r["failed"] for r in sel)))
+
+    for tier in ("simple", "medium", "hard"):
+        add(tier, [r for r in rows if r["tier"] == tier])
+    for family in sorted({r["family"] for r in rows}):
+        add(f"  {family}", [r for r in rows if r["family"] == family])
+    add("all", rows)
+    console.print(table)
+    if stale:
+        console.print(f"not observed by this code yet ({len(stale)}): {', '.join(stale)}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer scenes")
@@ -557,7 +614,14 @@ def main() -> None:
     parser.add_argument("--levels", default="0,1,2,3,4", help="noise curve: sigma at 1 m, mm")
     parser.add_argument("--frames", type=int, default=ObserveConfig.frames,
                         help="noise curve: depth frames per camera")
+    parser.add_argument("--cached-suite", default=None, metavar="SUITE",
+                        help="identity and pose of a built suite from a benchmark run's cached "
+                             "observations (--obs-cache)")
+    parser.add_argument("--obs-cache", default=".zap-cache/obs", help="cached suite: the obs cache")
     args = parser.parse_args()
+    if args.cached_suite:
+        section_cached_suite(Path(args.cached_suite), Path(args.obs_cache))
+        return
     if args.whole_suite and args.markdown:
         suite_markdown(Path(args.whole_suite))
         return
