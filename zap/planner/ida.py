@@ -37,11 +37,9 @@ Beyond the paper (each in :class:`SearchOptions`, so the gain can be measured):
   rest with the holders: true of the last step of any plan there); a cell that fails is
   dead for one verifier call, not for the many a search spends before it meets the part
   below the table.
-* ``floating`` and ``unstable`` verdicts (with ``learn_order``) — a part found floating or
-  unstable on a placed set waits, below that set, until a part it likely mates with (the
-  dossiers) has been placed since: a part that is not its mate will hardly give it
-  something to touch or carry it, so asking again would most likely be wasted (a row of
-  identical pins, each floating again after every other pin went in).
+* ``unstable`` verdicts (with ``learn_order``) — a part found unstable on a placed set waits,
+  below that set, until a part it likely mates with (the dossiers) has been placed since:
+  nothing else placed can carry it, so asking again would most likely be wasted.
 * ``restarts`` — :func:`zap.planner.entry.plan` splits the budget into Luby-length
   runs over the ranked bases (:mod:`zap.planner.restarts`); this search keeps what it
   learned between runs.
@@ -195,9 +193,8 @@ class Search:
         self.cell_free_nogoods: list[tuple[frozenset[str], str]] = []
         #: (base, orientation) -> the twin's goal verdict (``goal_check``), asked once per cell
         self.goals: dict[tuple[str, str], Any] = {}
-        #: (scope, part) -> (the largest placed set the part was found floating or unstable
-        #: on, that reason): it waits for a likely mate (``_awaits_mate``)
-        self.waiting: dict[tuple[str, str], tuple[frozenset[str], Reason]] = {}
+        #: (scope, part) -> the largest placed set the part was found unstable on
+        self.unstable: dict[tuple[str, str], frozenset[str]] = {}
         self.mates = likely_mates(dossiers)
 
     def enter(self, base: str, orientation: str | None) -> None:
@@ -351,9 +348,9 @@ class Search:
         facts = self.precedence
         order, moved = facts.linear_extension([p.part for p in proposals], node.placed,
                                               self.scope)
-        waiting = {part: self.waiting[(self.scope, part)] for part in order
-                   if self._awaits_mate(part, node.placed)}
-        order = [p for p in order if p not in waiting] + [p for p in order if p in waiting]
+        unsupported = {part: self.unstable[(self.scope, part)] for part in order
+                       if self._awaits_support(part, node.placed)}
+        order = [p for p in order if p not in unsupported] + [p for p in order if p in unsupported]
         by_part = {p.part: p for p in proposals}
         out = []
         for part in order:
@@ -361,10 +358,9 @@ class Search:
             notes = []
             if part in moved:
                 notes.append(f"waits for {', '.join(moved[part])} (learned order)")
-            if part in waiting:
-                before, reason = waiting[part]
-                notes.append(f"was {reason} on {len(before)} of these parts; waits for a likely "
-                             f"mate (learned)")
+            if part in unsupported:
+                notes.append(f"was unstable on {len(unsupported[part])} of these parts; waits for "
+                             f"a likely mate to carry it (learned)")
             risk = facts.at_risk(part, node.placed, self.scope)
             if risk is not None:
                 notes.append(f"at risk: {risk.part} was {risk.reason} by "
@@ -375,10 +371,10 @@ class Search:
             out.append(p)
         return out
 
-    def _awaits_mate(self, part: str, placed: frozenset[str]) -> bool:
-        """``part`` was floating or unstable on a subset of ``placed`` and none of the parts
-        placed since is a likely mate of it (without dossiers no part is known to be one)."""
-        before = self.waiting.get((self.scope, part), (None, None))[0]
+    def _awaits_support(self, part: str, placed: frozenset[str]) -> bool:
+        """``part`` was unstable on a subset of ``placed`` and none of the parts placed
+        since is a likely mate of it (without dossiers no part is known to be one)."""
+        before = self.unstable.get((self.scope, part))
         return before is not None and before <= placed and not (placed - before) & self.mates.get(part, set())
 
     def _verify(self, node: _Node, part: str) -> VerdictLike:
@@ -398,10 +394,10 @@ class Search:
         self.proposer.observe(part, node.placed, verdict.feasible, reason, blockers)
         if not verdict.feasible:
             self.failures.append(Failure(part, node.placed, reason, blockers))
-        if reason in (Reason.UNSTABLE, Reason.FLOATING):
-            before = self.waiting.get((self.scope, part), (frozenset(), reason))[0]
+        if reason is Reason.UNSTABLE:
+            before = self.unstable.get((self.scope, part), frozenset())
             if before <= node.placed:
-                self.waiting[(self.scope, part)] = (node.placed, reason)
+                self.unstable[(self.scope, part)] = node.placed
         self.history.record("verify", node=node.id, part=part, call=self.meter.verifier_calls,
                             feasible=verdict.feasible, reason=reason.value,
                             blockers=sorted(blockers), verdict=verdict.to_json())
