@@ -309,8 +309,9 @@ class MotionPlanner:
         q_end = insertion[-1].q[-1]
         self.poses[part] = part_poses[-1]
         self._apply_poses()
-        release = self._gripper(f"{label} release", q_end, grasp.open_width, None,
-                                {pair("gripper", f"part:{part}")})
+        # the part rests in its assembled pose against its mates while the fingers open, as
+        # at the end of the insertion (a closed hole fit overlaps as convex pieces there)
+        release = self._gripper(f"{label} release", q_end, grasp.open_width, None, insert_allowed)
         retreat = self._line(self._offset(tcp_path[-1], -tcp_path[-1][:3, 2], STANDOFF), q_end,
                              f"{label} retreat", grasp.open_width, None, {pair("gripper", f"part:{part}")})
         motions.segments.extend([*segs, transfer, *insertion, release, retreat])
