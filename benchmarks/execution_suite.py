@@ -29,7 +29,7 @@ import time
 from collections import Counter
 from pathlib import Path
 
-DEFAULT_OBS = ".zap-cache/obs"  # the benchmark's (zap.bench.cases.DEFAULT_OBS_CACHE), relative to the checkout
+DEFAULT_OBS = ".zap-cache/obs"  # the benchmark's (zap.bench.cases.DEFAULT_OBS_CACHE)
 
 
 def short_cause(failure: str) -> str:
