@@ -141,7 +141,9 @@ def test_ida_plans_pegs_before_cover_and_the_plan_revalidates(board, verifier) -
     result = plan(truthful_dossiers(), verifier)
     assert result.success and result.base_part == "0"
     assert result.order[-1] == "3"
-    assert result.stats["verifier_calls"] == 3 and result.stats["backtracks"] == 0
+    # one goal check for the cell, then one call per part
+    assert result.stats["verifier_calls"] == 1 + 3 and result.stats["backtracks"] == 0
+    assert [e["event"] for e in result.history.events if e["event"] in ("goal", "verify")][0] == "goal"
     check = revalidate(result, verifier, list(board.parts))
     assert check.valid and check.complete
     first = result.to_plan_json()["sequence"][0]
@@ -217,7 +219,8 @@ def test_plan_json_contract_and_files(tmp_path, verifier) -> None:
     kinds = {e["event"] for e in log["events"]}
     assert {"node", "proposal", "verify", "step", "end"} <= kinds
     verdicts = [e for e in log["events"] if e["event"] == "verify"]
-    assert len(verdicts) == data["stats"]["verifier_calls"]
+    goals = [e for e in log["events"] if e["event"] == "goal"]  # one per cell entered
+    assert len(verdicts) + len(goals) == data["stats"]["verifier_calls"] and len(goals) == 1
     assert all("scores" not in e and "blockers" in e for e in verdicts)
 
 
