@@ -255,6 +255,9 @@ def build_cell(assembly: Assembly, asm_pose: np.ndarray, base: str, config: Cell
     fixed = fixed or {}
     part_ids = [pid for pid in assembly.ids if parts is None or pid in parts]
     spec = mujoco.MjSpec()
+    # MuJoCo sizes its arena from the model, too small once many convex pieces touch (a
+    # 10-part toy: 322 contacts, 1330 constraints overflowed 15 MB): a fixed 64 MiB
+    spec.memory = 64 << 20
     spec.option.timestep = 0.002
     spec.visual.global_.offwidth = 1280
     spec.visual.global_.offheight = 960
