@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from tests.test_planner_search import IdOrder
-from tests.test_verify_physics import assembly, box, counterweight
+from tests.test_verify_physics import assembly, box, counterweight, table_solids
 from zap.parser.schema import DossierSet, ImplicitManual, LikelyMate, Relations
 from zap.pipeline.revalidate import revalidate
 from zap.planner import get_method, plan
@@ -64,13 +64,7 @@ def test_a_temporarily_unstable_state_is_planned_with_one_holder(tmp_path):
 
 @pytest.mark.slow
 def test_a_table_is_built_upside_down(tmp_path):
-    top = box([-60, -40, 100], [60, 40, 110])
-    corners = [(-50, -30), (40, -30), (-50, 20), (40, 20)]
-    legs = {}
-    for n, (x, y) in enumerate(corners):
-        leg = box([x, y, 0], [x + 10, y + 10, 105])
-        top = top - leg
-        legs[f"leg{n}"] = leg
+    top, legs = table_solids()
     asm = assembly("table", top=top, **legs)
     v = Verifier(asm, VerifierConfig(), cache_dir=tmp_path)
     result = plan(blind(asm), v, base="top")
@@ -99,12 +93,7 @@ def test_what_does_not_depend_on_the_cell_is_learned_once_for_every_cell(tmp_pat
     # The upside-down table with a cap on one leg's foot: upright, the cap floats against the
     # top and the legs pass below the table (the cell is dead); flipped, the search must not
     # ask the twin again whether the cap touches the top: contact knows no cell.
-    top = box([-60, -40, 100], [60, 40, 110])
-    legs = {}
-    for n, (x, y) in enumerate([(-50, -30), (40, -30), (-50, 20), (40, 20)]):
-        leg = box([x, y, 0], [x + 10, y + 10, 105])
-        top = top - leg
-        legs[f"leg{n}"] = leg
+    top, legs = table_solids()
     cap = box([-52, -32, -4], [-38, -18, 0])  # under leg0's foot
     asm = assembly("capped", top=top, cap=cap, **legs)
     v = Verifier(asm, VerifierConfig(), cache_dir=tmp_path)

@@ -44,6 +44,17 @@ def assembly(name: str, **solids: mf.Manifold) -> Assembly:
     return Assembly(name=name, parts={k: Part(id=k, mesh=mesh(s), name=k) for k, s in solids.items()})
 
 
+def table_solids() -> tuple[mf.Manifold, dict[str, mf.Manifold]]:
+    """A 120 x 80 mm table top on four legs let 5 mm into it (their sockets cut from it)."""
+    top = box([-60, -40, 100], [60, 40, 110])
+    legs = {}
+    for n, (x, y) in enumerate([(-50, -30), (40, -30), (-50, 20), (40, 20)]):
+        leg = box([x, y, 0], [x + 10, y + 10, 105])
+        top = top - leg
+        legs[f"leg{n}"] = leg
+    return top, legs
+
+
 def statics(asm: Assembly, tmp_path, **config) -> Verifier:
     """A verifier with gravity on and the table and grasp checks off (pure statics)."""
     settings = {"table": False, "grasp": False, **config}
@@ -317,12 +328,7 @@ def test_identical_parts_share_their_grasps_moved_and_a_turned_copy_does_not(tmp
 def test_the_goal_check_names_the_parts_below_the_table_and_refutes_only_that_cell(tmp_path):
     # A table: clamped by its top upright, the legs stand below the top's lowest point, so no
     # order can finish there; upside down the finished table rests on its top.
-    top = box([-60, -40, 100], [60, 40, 110])
-    legs = {}
-    for n, (x, y) in enumerate([(-50, -30), (40, -30), (-50, 20), (40, 20)]):
-        leg = box([x, y, 0], [x + 10, y + 10, 105])
-        top = top - leg
-        legs[f"leg{n}"] = leg
+    top, legs = table_solids()
     asm = assembly("table", top=top, **legs)
     v = Verifier(asm, VerifierConfig(), cache_dir=tmp_path)
     upright = v.check_goal("top", "+z")
