@@ -54,6 +54,35 @@ def test_execute_writes_a_timed_program(cell_dir):
     assert "NOT been run on a real robot" in program
 
 
+def test_the_part_is_lined_up_with_its_insertion_by_a_straight_lead_in(cell_dir):
+    """The transfer (a joint move) ends 5 cm back along the insertion, and a straight move
+    carries the part onto the verified path: the joint move's last stretch does not swing
+    the part past the product at the path's start."""
+    from zap.execute import robot
+    from zap.execute.rehearse import cell_config
+
+    if not (cell_dir / "out" / "execution.json").exists():
+        assert _execute(cell_dir) == 0
+    ex = json.loads((cell_dir / "out" / "execution.json").read_text())
+    mount = cell_config(ex).mount
+    for step in ex["steps"]:
+        labels = [seg["label"].split(") ", 1)[1] for seg in step["segments"]]
+        k = labels.index("lead-in")
+        assert labels[k - 1:k + 2] == ["transfer", "lead-in", "insert"]
+        lead, insert = step["segments"][k], step["segments"][k + 1]
+        assert lead["kind"] == "movel" and lead["carried"] == step["part"]
+        assert lead["allowed_contacts"] == [["gripper", f"part:{step['part']}"]]  # no mate yet
+        tool = np.array([robot.tcp_pose(np.array(w["q"]), mount)[:3, 3] for w in lead["waypoints"]])
+        assert np.linalg.norm(tool[-1] - tool[0]) == pytest.approx(0.05, abs=1e-4)
+        direction = (tool[-1] - tool[0]) / np.linalg.norm(tool[-1] - tool[0])
+        off_line = (tool - tool[0]) - np.outer((tool - tool[0]) @ direction, direction)
+        assert np.abs(off_line).max() < 1e-4
+        assert np.allclose(lead["waypoints"][-1]["q"], insert["waypoints"][0]["q"])
+        inserted = np.array([robot.tcp_pose(np.array(w["q"]), mount)[:3, 3] for w in insert["waypoints"]])
+        along = (inserted[1] - inserted[0]) / np.linalg.norm(inserted[1] - inserted[0])
+        assert float(direction @ along) > 0.999  # it goes on the way the insertion starts
+
+
 def test_rehearsal_is_clean_and_puts_parts_home(cell_dir, capsys):
     if not (cell_dir / "out" / "execution.json").exists():
         assert _execute(cell_dir) == 0

@@ -253,3 +253,33 @@ def test_the_rehearsal_reports_the_arm_in_itself(tmp_path):
     replay._check({"allowed_contacts": []}, None, folded)
     assert folded.unexpected.get("robot / robot", 0.0) > 0.05 and not folded.clean
     assert home.min_clearance > 0.02  # the wrist links, closer than that to each other, do not count
+
+
+def test_a_transfer_is_free_at_every_joint_step_not_only_where_ompl_looked(cell, tmp_path):
+    """OMPL searches at a coarse resolution (a check every ~0.06 rad, ~5 cm of tool travel);
+    the path it returns is checked again at JOINT_STEP, the rehearsal's own sampling, so a
+    contact between two coarse checks cannot reach the program. Here the straight joint move
+    between two low poses either side of the plate sweeps the gripper through the blocks."""
+    from zap.execute.motions import JOINT_STEP, CellState, densify, first_collision, plan_transfer
+
+    model, cfg = cell
+    assembled = assembly_pose(load_assembly(write_blocks(tmp_path)), "0", np.eye(3), 0.0, cfg)
+    for pid in ("0", "1", "2"):
+        model.set_part(pid, assembled)
+    state = CellState(model, cfg.mount)
+    ends = []
+    for dx in (-0.15, 0.15):  # along the row of blocks, the fingertips at their mid-height
+        tcp = np.diag([1.0, -1.0, -1.0, 1.0])  # tool pointing down
+        tcp[:3, 3] = [cfg.fixture_xy[0] + dx, cfg.fixture_xy[1], 0.035]
+        ends.append(next(q for q in robot.ik_solutions(tcp, cfg.mount, HOME_Q)
+                         if state.valid(q, robot.GRIPPER.stroke, None, set())))
+    straight = densify(np.array(ends))
+    assert np.abs(np.diff(straight, axis=0)).max() <= JOINT_STEP + 1e-12
+    assert first_collision(state, straight, robot.GRIPPER.stroke, None, set()) is not None
+    result = plan_transfer(state, ends[0], ends[1], robot.GRIPPER.stroke, None, set())
+    assert result.vertices is not None, result.reason
+    assert np.allclose(result.vertices[0], ends[0]) and np.allclose(result.vertices[-1], ends[1])
+    assert first_collision(state, densify(result.vertices), robot.GRIPPER.stroke, None, set()) is None
+
+
+HOME_Q = np.array([0.0, -np.pi / 2, np.pi / 2, -np.pi / 2, -np.pi / 2, 0.0])

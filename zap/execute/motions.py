@@ -25,8 +25,14 @@ from zap.execute.cell import CellModel
 TOUCH = 0.001
 #: Largest joint change (rad) between two samples of a Cartesian move: more is a branch switch.
 MAX_JOINT_STEP = 0.35
-#: OMPL's collision-check resolution, as a fraction of the joint space's extent.
+#: OMPL's collision-check resolution while it searches, as a fraction of the joint space's
+#: extent (about 0.06 rad per check: coarse, so that RRT-Connect stays fast).
 CHECK_RESOLUTION = 0.002
+#: Largest joint change (rad) between two checked states of a joint move once it is
+#: planned, here and in the rehearsal alike. At the UR5e's reach 0.005 rad at the shoulder
+#: moves the tool about 4 mm; OMPL's search step moves it about 5 cm, through which a long
+#: carried part can sweep into the product just before the pre-insertion pose.
+JOINT_STEP = 0.005
 #: Stride of the coarse pass over a move's samples (:func:`first_collision`).
 COARSE = 8
 
@@ -134,9 +140,29 @@ def plan_transfer(state: CellState, q0: np.ndarray, q1: np.ndarray, width: float
         if hits:
             return Transfer(None, time.perf_counter() - started,
                             f"transfer {name} collides: {format_contacts(hits)}")
-    if state.valid(q0, width, carry, allowed) and _edge_free(state, q0, q1, width, carry, allowed):
+    if first_collision(state, densify(np.array([q0, q1])), width, carry, allowed) is None:
         return Transfer(np.array([q0, q1]), time.perf_counter() - started)
     _seed_once(seed)
+    # Search coarse, then check the simplified path at JOINT_STEP; where a contact hides
+    # between the coarse checks, search once more at JOINT_STEP (lazy validation).
+    hit = None
+    for fine in (False, True):
+        verts = _rrt_connect(state, q0, q1, width, carry, allowed, limits, timeout, fine)
+        if verts is None:
+            return Transfer(None, time.perf_counter() - started,
+                            f"no collision-free transfer in {timeout:.0f} s")
+        hit = first_collision(state, densify(verts), width, carry, allowed)
+        if hit is None:
+            return Transfer(verts, time.perf_counter() - started)
+    return Transfer(None, time.perf_counter() - started,
+                    f"the transfer's path collides between its checked states: {format_contacts(hit[1])}")
+
+
+def _rrt_connect(state: CellState, q0: np.ndarray, q1: np.ndarray, width: float, carry: Carry | None,
+                 allowed: set[frozenset[str]], limits: robot.ArmLimits, timeout: float,
+                 fine: bool) -> np.ndarray | None:
+    """RRT-Connect's shortcut path (its vertices), checked at CHECK_RESOLUTION or, ``fine``,
+    at JOINT_STEP; None when it finds none in ``timeout``."""
     space = ob.RealVectorStateSpace(6)
     bounds = ob.RealVectorBounds(6)
     for k in range(6):
@@ -146,19 +172,27 @@ def plan_transfer(state: CellState, q0: np.ndarray, q1: np.ndarray, width: float
     setup = og.SimpleSetup(space)
     setup.setStateValidityChecker(
         lambda s: state.valid(np.array([s[i] for i in range(6)]), width, carry, allowed))
-    setup.getSpaceInformation().setStateValidityCheckingResolution(CHECK_RESOLUTION)
+    resolution = JOINT_STEP / space.getMaximumExtent() if fine else CHECK_RESOLUTION
+    setup.getSpaceInformation().setStateValidityCheckingResolution(resolution)
     start, goal = space.allocState(), space.allocState()
     for k in range(6):
         start[k], goal[k] = float(q0[k]), float(q1[k])
     setup.setStartAndGoalStates(start, goal)
     setup.setPlanner(og.RRTConnect(setup.getSpaceInformation()))
-    solved = setup.solve(timeout)
-    if not solved or not setup.haveExactSolutionPath():
-        return Transfer(None, time.perf_counter() - started, f"no collision-free transfer in {timeout:.0f} s")
+    if not setup.solve(timeout) or not setup.haveExactSolutionPath():
+        return None
     setup.simplifySolution(1.0)
     path = setup.getSolutionPath()
-    verts = np.array([[path.getState(i)[k] for k in range(6)] for i in range(path.getStateCount())])
-    return Transfer(verts, time.perf_counter() - started)
+    return np.array([[path.getState(i)[k] for k in range(6)] for i in range(path.getStateCount())])
+
+
+def densify(vertices: np.ndarray, step: float = JOINT_STEP) -> np.ndarray:
+    """The joint path through ``vertices`` with no joint changing more than ``step`` between rows."""
+    out = [vertices[:1]]
+    for a, b in zip(vertices[:-1], vertices[1:], strict=True):
+        n = max(1, int(np.ceil(np.abs(b - a).max() / step)))
+        out.append(a + (b - a) * (np.arange(1, n + 1) / n)[:, None])
+    return np.concatenate(out)
 
 
 _SEEDED: list[int] = []
@@ -170,12 +204,6 @@ def _seed_once(seed: int) -> None:
         ou.setLogLevel(ou.LOG_ERROR)
         ou.RNG.setSeed(seed)
         _SEEDED.append(seed)
-
-
-def _edge_free(state: CellState, q0: np.ndarray, q1: np.ndarray, width: float, carry: Carry | None,
-               allowed: set[frozenset[str]]) -> bool:
-    n = max(2, int(np.ceil(np.abs(q1 - q0).max() / 0.02)))
-    return all(state.valid(q0 + (q1 - q0) * f, width, carry, allowed) for f in np.linspace(0, 1, n))
 
 
 def format_contacts(hits: list[tuple[str, str, float]]) -> str:

@@ -37,7 +37,7 @@ from scipy.spatial.transform import Rotation
 from zap.assembly import Assembly
 from zap.execute.cell import CellConfig, CellModel, build_cell
 from zap.execute.film import frame_renderer
-from zap.execute.motions import TOUCH
+from zap.execute.motions import JOINT_STEP, TOUCH
 
 REHEARSAL_FORMAT = "zap.rehearsal/1"
 #: Robot geoms report contacts this far out (m): the clearance is measured up to here.
@@ -136,7 +136,12 @@ class Replay:
         times = np.array([w["t"] for w in wps])
         qs = np.array([w["q"] for w in wps])
         end = times[-1] if seg["kind"] != "gripper" else times[0] + seg["duration"]
-        grid = np.unique(np.concatenate([times, np.arange(times[0], end, 1.0 / RATE), [end]]))
+        # every RATE-th of a second, and between waypoints at least every JOINT_STEP of
+        # joint travel, as the motion planner checked the move (a fast move sweeps far in 1/RATE s)
+        by_joint = [np.linspace(times[k], times[k + 1],
+                                max(2, int(np.ceil(np.abs(qs[k + 1] - qs[k]).max() / JOINT_STEP)) + 1))
+                    for k in range(len(times) - 1)]
+        grid = np.unique(np.concatenate([times, np.arange(times[0], end, 1.0 / RATE), [end], *by_joint]))
         for t in grid:
             q = np.array([np.interp(t, times, qs[:, j]) for j in range(6)]) if len(times) > 1 else qs[0]
             self.cell.set_arm(q)

@@ -44,6 +44,8 @@ from zap.execute.timing import time_movej, time_movel
 HOME = np.array([0.0, -np.pi / 2, np.pi / 2, -np.pi / 2, -np.pi / 2, 0.0])
 #: Distance (m) the TCP keeps along the approach axis before a pick and after a release.
 STANDOFF = 0.08
+#: Lengths (m) of the straight lead-in onto the insertion path, longest tried first.
+LEAD_IN = (0.05, 0.02)
 #: Lift (m) straight up after a pick and before a set-down.
 LIFT = 0.08
 #: Contact depth (m) of the closed gripper on its part beyond the squeeze: fingers in the part.
@@ -338,7 +340,8 @@ class MotionPlanner:
                                         grasp.closed_width, carry, allowed))
                     end = start + reached
                     if end >= len(tcp_path):
-                        return segs, ""
+                        lead_in = self._lead_in(tcp_path[0], part_poses, q0, grasp, carry, label)
+                        return [*lead_in, *segs], ""
                     if reached < 2 or abs(samples[-1][5]) < WRIST_LIMIT_NEAR:
                         raise StepFailure(f"{label} insertion: the IK branch breaks at sample {end} of "
                                           f"{len(tcp_path)} (singularity or joint limit)")
@@ -358,6 +361,30 @@ class MotionPlanner:
             " -- the arm goes into the table on every branch: this grasp and path need "
             "another grasp (--replace-grasps) or the fixture elsewhere (--fixture-xy)")
         return None, f"{label} insertion: none of the {len(failures)} IK branches works ({counted}){hint}"
+
+    def _lead_in(self, tcp: np.ndarray, part_poses: list[np.ndarray], q: np.ndarray, grasp: Grasp,
+                 carry: Carry, label: str) -> list[Segment]:
+        """A straight move of the part onto the path's start along the path's first direction
+        (the longest of :data:`LEAD_IN` that is free and on ``q``'s branch), or none.
+
+        Why: the transfer is a joint move, and its last stretch swings the part sideways
+        onto the pre-insertion pose, often no more than a few millimetres from the product;
+        a robot lines a part up with its hole from further back, as the pick's approach does."""
+        if len(part_poses) < 2:
+            return []
+        away = part_poses[0][:3, 3] - part_poses[1][:3, 3]
+        if np.linalg.norm(away) < 1e-9:
+            return []
+        away /= np.linalg.norm(away)
+        gripped = {pair("gripper", f"part:{carry.part}")}
+        for distance in LEAD_IN:
+            try:
+                line = self._line(self._offset(tcp, away, distance), q, f"{label} lead-in",
+                                  grasp.closed_width, carry, gripped)
+            except StepFailure:
+                continue
+            return [self._reversed(line)]
+        return []
 
     def _wrist_regrasp(self, tcp: np.ndarray, q: np.ndarray, part_pose: np.ndarray, grasp: Grasp,
                        carry: Carry, label: str) -> list[Segment]:
