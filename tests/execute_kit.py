@@ -79,8 +79,12 @@ def registration_from_staging(assembly: Assembly, obs_dir: Path) -> Path:
     return path
 
 
-def write_blocks(folder: Path) -> Path:
-    """A base plate with two flat blocks standing on it, 5 cm apart (metres, assembled pose)."""
+def write_blocks(folder: Path, notched: bool = False) -> Path:
+    """A base plate with two flat blocks standing on it, 5 cm apart (metres, assembled pose).
+
+    ``notched``: block 1 has a 1 cm pocket, 5 mm deep, near one corner of its top, so that it
+    has no symmetry (:mod:`zap.execute.symmetry`): upside down it is not the same block
+    (and its convex hull, which decides how it rests, is still the box)."""
     import trimesh
 
     folder.mkdir(parents=True, exist_ok=True)
@@ -90,6 +94,10 @@ def write_blocks(folder: Path) -> Path:
     for pid, x in (("1", -0.05), ("2", 0.05)):
         block = trimesh.creation.box((0.05, 0.05, 0.03))
         block.apply_translation((x, 0, 0.035))
+        if notched and pid == "1":
+            pocket = trimesh.creation.box((0.01, 0.01, 0.01))
+            pocket.apply_translation((x + 0.012, 0.012, 0.05))
+            block = trimesh.boolean.difference([block, pocket], engine="manifold")
         block.export(folder / f"{pid}.obj")
     (folder / "assembly.json").write_text(json.dumps({"name": "blocks", "units": "m"}))
     return folder

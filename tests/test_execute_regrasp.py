@@ -1,10 +1,12 @@
 """Regrasp through stable poses (zap.execute.regrasp): the shortest chain of set-downs.
 
 A block staged upside down, whose plan grasp comes from above in the assembly, must be
-turned over: a grasp that can set it down on the table turns it about a horizontal line,
-and no grasp free on both the upside-down and the upright block does that by half a
-turn, so it goes through two set-downs (on its side, then upright). The real lamp base,
-staged upright while the plan grips it from its underside, is set down on its side.
+turned over (it has a pocket in its top: a plain box upside down is the same box, which
+execution sees through its symmetries, tests/test_execute_symmetry.py): a grasp that can
+set it down on the table turns it about a horizontal line, and no grasp free on both the
+upside-down and the upright block does that by half a turn, so it goes through two
+set-downs (on its side, then upright). The real lamp base, staged upright while the plan
+grips it from its underside, is set down on its side.
 """
 
 import json
@@ -43,7 +45,7 @@ def _flip_block(obs_in, obs_out, part="1", center=(-0.05, 0.0, 0.035)):
 @pytest.fixture(scope="module")
 def flipped(tmp_path_factory):
     root = tmp_path_factory.mktemp("flipped")
-    assembly = load_assembly(write_blocks(root / "asm"))
+    assembly = load_assembly(write_blocks(root / "asm", notched=True))
     plan = plan_with_grasps(plan_from_order(assembly, ["0", "1", "2"]), assembly)
     (root / "plan.json").write_text(json.dumps(plan))
     registration_from_staging(assembly, root / "observations")

@@ -32,6 +32,7 @@ import trimesh
 from zap.execute.cell import CellModel
 from zap.execute.grasps import Grasp, candidate_grasps, grasps_from_above
 from zap.execute.motions import TOUCH
+from zap.execute.symmetry import descriptions, symmetries
 
 #: Set-downs a chain may make before the plan's grasp picks the part.
 MAX_SET_DOWNS = 3
@@ -85,10 +86,11 @@ def stable_poses(mesh: trimesh.Trimesh, spot: np.ndarray, approach: np.ndarray |
     round part has dozens of poses lying on its side (a bulb has 175), and the pose the
     plan's grasp needs (the bulb on its end) is rarely among the most probable."""
     transforms, _ = trimesh.poses.compute_stable_poses(mesh.convex_hull)
-    chosen = list(range(min(count, len(transforms))))
+    distinct = _distinct(mesh, transforms)
+    chosen = distinct[:count]
     if approach is not None:
-        rest = sorted(range(len(chosen), len(transforms)),
-                      key=lambda k: float((transforms[k][:3, :3] @ np.asarray(approach))[2]))
+        down = {k: float((transforms[k][:3, :3] @ np.asarray(approach))[2]) for k in distinct[count:]}
+        rest = sorted(down, key=down.get)
         chosen += rest[:toward]
     out = []
     for number, k in enumerate(chosen, start=1):
@@ -102,6 +104,23 @@ def stable_poses(mesh: trimesh.Trimesh, spot: np.ndarray, approach: np.ndarray |
                                                         lo[2] - SET_DOWN_GAP])
             out.append((number, yaw, pose))
     return out
+
+
+def _distinct(mesh: trimesh.Trimesh, transforms: np.ndarray) -> list[int]:
+    """Indices of the resting poses that differ by more than a symmetry and a turn about the
+    vertical (most probable first): an axle lying on any of its 24 facets is one pose, so
+    the nodes go to those that differ (on its end)."""
+    turns = symmetries(mesh)[:, :3, :3]
+    ups: list[np.ndarray] = []  # each kept pose's upward direction in the part's frame
+    kept = []
+    for k, t in enumerate(transforms):
+        up = np.asarray(t)[:3, :3].T @ np.array([0.0, 0.0, 1.0])
+        # resting at t @ S is resting at t: its upward direction in the part frame is S^T up
+        if any(np.linalg.norm(np.einsum("sji,j->si", turns, u) - up, axis=1).min() < 0.02 for u in ups):
+            continue
+        ups.append(up)
+        kept.append(k)
+    return kept
 
 
 def gripper_points(cell: CellModel, width: float) -> np.ndarray:
@@ -144,7 +163,9 @@ class RegraspGraph:
             grasps += grasps_from_above(mesh, pose)
         self.grasps = list(dict.fromkeys([*grasps, *candidate_grasps(mesh)]))
         self._blocked, self._points = blocked, points
+        self.mesh = mesh
         self._free: dict[tuple[int, Grasp], bool] = {}
+        self._described: dict[tuple[int, Grasp], np.ndarray] = {}  # the description it is free in
         self._widths: dict[float, np.ndarray] = {}
         self.dead_picks: set[tuple[int, Grasp]] = set()
         self.dead_set_downs: set[tuple[int, Grasp]] = set()
@@ -152,23 +173,28 @@ class RegraspGraph:
         self.tests = {"table": 0, "cell": 0}
 
     def free(self, node: int, grasp: Grasp) -> bool:
-        """Can the open gripper stand at ``grasp`` on the part at node ``node``? Cached."""
+        """Can the open gripper stand at ``grasp`` on the part at node ``node``, in one of the
+        descriptions of its pose that the part's symmetries allow? Cached, with that description."""
         key = (node, grasp)
         if key not in self._free:
-            self._free[key] = not self._into_table(node, grasp) and not self._cell_blocked(node, grasp)
+            pose = next((p for p in descriptions(self.mesh, self.nodes[node], grasp)
+                         if not self._into_table(p, grasp) and not self._cell_blocked(p, grasp)), None)
+            self._free[key] = pose is not None
+            if pose is not None:
+                self._described[key] = pose
         return self._free[key]
 
-    def _into_table(self, node: int, grasp: Grasp) -> bool:
+    def _into_table(self, pose: np.ndarray, grasp: Grasp) -> bool:
         self.tests["table"] += 1
         width = round(grasp.open_width, 4)
         if width not in self._widths:
             self._widths[width] = self._points(width)
-        tcp = self.nodes[node] @ grasp.tcp_in_part()
+        tcp = pose @ grasp.tcp_in_part()
         return float((self._widths[width] @ tcp[2, :3]).min() + tcp[2, 3]) < -TOUCH
 
-    def _cell_blocked(self, node: int, grasp: Grasp) -> bool:
+    def _cell_blocked(self, pose: np.ndarray, grasp: Grasp) -> bool:
         self.tests["cell"] += 1
-        return bool(self._blocked(self.nodes[node], grasp))
+        return bool(self._blocked(pose, grasp))
 
     def goal(self, node: int) -> bool:
         return node != 0 and node not in self.dead_goals and self.free(node, self.plan_grasp)
@@ -232,7 +258,8 @@ class RegraspGraph:
         return "pose " + ", ".join(dict.fromkeys(str(self.labels[v][0]) for v in nodes)) if nodes else "none"
 
     def set_down(self, grasp: Grasp, node: int) -> SetDown:
-        return SetDown(*self.labels[node], self.nodes[node], grasp)
+        """Setting the part down at ``node`` by ``grasp``, in the description the grasp is free in."""
+        return SetDown(*self.labels[node], self._described.get((node, grasp), self.nodes[node]), grasp)
 
 
 def find_chain(graph: RegraspGraph, carry_out: Callable[[list[SetDown]], list | Broken],

@@ -39,6 +39,7 @@ from zap.execute.motions import (
 )
 from zap.execute.plan_input import PlanStep
 from zap.execute.regrasp import Broken, RegraspGraph, SetDown, find_chain, gripper_points
+from zap.execute.symmetry import descriptions
 from zap.execute.timing import time_movej, time_movel
 
 HOME = np.array([0.0, -np.pi / 2, np.pi / 2, -np.pi / 2, -np.pi / 2, 0.0])
@@ -192,7 +193,26 @@ class MotionPlanner:
     # ----- pick and place ----------------------------------------------------------------
 
     def _pick(self, part: str, grasp: Grasp, label: str) -> tuple[list[Segment], np.ndarray] | str:
-        """Segments from the arm's current joints to the part lifted in ``grasp``, or why not."""
+        """Segments from the arm's current joints to the part lifted in ``grasp``, or why not.
+
+        A symmetric part is tried in each equivalent description of where it lies
+        (:mod:`zap.execute.symmetry`), the one in which ``grasp`` comes most from above
+        first; the one picked becomes the part's pose, so that it rides in the gripper
+        with the grasp's offset and reaches the verified path in the frame it was planned in."""
+        lying = self.poses[part]
+        first_why = ""
+        for pose in descriptions(self.meshes[part], lying, grasp):
+            self.poses[part] = pose
+            picked = self._pick_at(part, grasp, label)
+            if not isinstance(picked, str):
+                return picked
+            first_why = first_why or picked
+        self.poses[part] = lying
+        self._apply_poses()
+        return first_why
+
+    def _pick_at(self, part: str, grasp: Grasp, label: str) -> tuple[list[Segment], np.ndarray] | str:
+        """:meth:`_pick` with the part's pose as it is described now."""
         self._apply_poses()
         tcp = self.poses[part] @ grasp.tcp_in_part()
         back = -tcp[:3, 2]
