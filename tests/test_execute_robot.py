@@ -151,6 +151,29 @@ def test_gravity_second_welds_fastened_pairs(tmp_path):
     assert why == {"0 / 1": "fastened in the plan", "1 / 2": "fastened in the plan"}
 
 
+def test_gravity_second_grows_mujocos_arena_when_a_step_runs_out(tmp_path):
+    """A 10-part kit's 694 contacts (2812 constraints) overflowed the 64 MiB arena in its
+    gravity second (suite 071_factory): the no-slip pass wants a dense matrix of them. The
+    blocks resting on the plate overflow a 16 KiB arena the same way; the second grows it
+    and gives the drift it gives with room to spare."""
+    import mujoco
+
+    from zap.execute.rehearse import gravity_drift
+
+    assembly = load_assembly(write_blocks(tmp_path))
+    cfg = CellConfig(convex=ConvexConfig(method="hull"))
+    pose = assembly_pose(assembly, "0", np.eye(3), 0.0, cfg)
+    placed = {pid: pose for pid in ("0", "1", "2")}
+    tight = build_cell(assembly, pose, "0", cfg, robot=False, parts=list(placed), fixed={"0": pose},
+                       start=placed, memory=1 << 14)
+    with pytest.raises(mujoco.FatalError, match="out of memory"):
+        for _ in range(10):
+            mujoco.mj_step(tight.model, tight.data)
+    grown, _ = gravity_drift(assembly, cfg, pose, "0", 0.0, placed, {"0"}, seconds=0.2, memory=1 << 14)
+    roomy, _ = gravity_drift(assembly, cfg, pose, "0", 0.0, placed, {"0"}, seconds=0.2)
+    assert grown == roomy and all(d["translation_m"] < 0.001 for d in grown.values())
+
+
 def test_gravity_second_welds_pairs_whose_convex_pieces_start_overlapping(tmp_path):
     """Two blocks sunk 3 mm into each other (what a decomposition that closes a snug hole
     gives) would be pushed apart by contact: they are welded, and the report says why."""

@@ -236,12 +236,18 @@ _PALETTE = [(230, 159, 0), (86, 180, 233), (0, 158, 115), (240, 228, 66), (0, 11
             (213, 94, 0), (204, 121, 167), (150, 150, 150)]
 
 
+#: MuJoCo's arena (bytes). MuJoCo sizes it from the model, too small once many convex
+#: pieces touch (a 10-part toy: 322 contacts, 1330 constraints overflowed 15 MB); the
+#: gravity second grows it when a step runs out (:func:`zap.execute.rehearse.gravity_drift`).
+ARENA = 64 << 20
+
+
 def build_cell(assembly: Assembly, asm_pose: np.ndarray, base: str, config: CellConfig,
                fixture_height: float = 0.0, cameras: dict[str, np.ndarray] | None = None,
                robot: bool = True, parts: list[str] | None = None,
                fixed: dict[str, np.ndarray] | None = None,
                start: dict[str, np.ndarray] | None = None,
-               welds: list[tuple[str, str]] = ()) -> CellModel:
+               welds: list[tuple[str, str]] = (), memory: int = ARENA) -> CellModel:
     """Compose the cell for ``assembly`` (parts start at the origin; place them with set_part).
 
     ``asm_pose`` maps the assembly frame to the cell frame (see :func:`assembly_pose`);
@@ -250,14 +256,13 @@ def build_cell(assembly: Assembly, asm_pose: np.ndarray, base: str, config: Cell
     the parts modelled (default all); those in ``fixed`` (id -> pose) are clamped there.
     ``start`` gives free parts their initial pose (the model's ``qpos0``); ``welds`` pairs
     of parts get a MuJoCo weld equality holding their relative pose at ``qpos0`` (so give
-    both a ``start`` or ``fixed`` pose) and no contact between them.
+    both a ``start`` or ``fixed`` pose) and no contact between them. ``memory`` is MuJoCo's
+    arena in bytes.
     """
     fixed = fixed or {}
     part_ids = [pid for pid in assembly.ids if parts is None or pid in parts]
     spec = mujoco.MjSpec()
-    # MuJoCo sizes its arena from the model, too small once many convex pieces touch (a
-    # 10-part toy: 322 contacts, 1330 constraints overflowed 15 MB): a fixed 64 MiB
-    spec.memory = 64 << 20
+    spec.memory = memory
     spec.option.timestep = 0.002
     spec.visual.global_.offwidth = 1280
     spec.visual.global_.offheight = 960

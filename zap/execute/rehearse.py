@@ -35,7 +35,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from zap.assembly import Assembly
-from zap.execute.cell import CellConfig, CellModel, build_cell
+from zap.execute.cell import ARENA, CellConfig, CellModel, build_cell
 from zap.execute.film import frame_renderer
 from zap.execute.motions import JOINT_STEP, TOUCH
 
@@ -48,6 +48,8 @@ DRIFT_LIMIT, DRIFT_DEGREES = 0.005, 2.0
 POSE_ERROR_MM = 1.0
 #: Samples per second of trajectory checked and filmed.
 RATE = 25.0
+#: The gravity second's largest arena (bytes), after growing from :data:`zap.execute.cell.ARENA`.
+ARENA_MOST = 1 << 30
 GRAVITY_SECONDS = 1.0
 
 
@@ -157,21 +159,38 @@ class Replay:
 def gravity_drift(assembly: Assembly, config: CellConfig, asm_pose: np.ndarray, base: str,
                   fixture_height: float, placed: dict[str, np.ndarray], fixed: set[str],
                   fastened: list[tuple[str, str]] = (), seconds: float = GRAVITY_SECONDS,
-                  ) -> tuple[dict[str, dict[str, float]], dict[str, str]]:
+                  memory: int = ARENA) -> tuple[dict[str, dict[str, float]], dict[str, str]]:
     """Drift of each free placed part after ``seconds`` of gravity, and the pairs welded for it.
 
     ``fixed`` parts are clamped. Welded where they were placed: the ``fastened`` pairs (as
     the planner counts them), and pairs whose convex pieces start overlapping deeper than
     :data:`TOUCH` (a snug peg whose hole the decomposition closed): contact would push
     those apart, which says nothing about the assembly, so their fit is not simulated
-    and the report names them.
+    and the report names them. ``memory`` is MuJoCo's arena to start with; a step that runs
+    out of it is run again in one four times as large (up to :data:`ARENA_MOST`).
     """
+    while True:
+        try:
+            return _gravity_drift(assembly, config, asm_pose, base, fixture_height, placed, fixed,
+                                  fastened, seconds, memory)
+        except mujoco.FatalError as exc:
+            # the no-slip pass needs a dense constraints-squared matrix: 694 contacts among
+            # a 10-part kit's pieces (2812 constraints) asked for more than 64 MiB
+            if "out of memory" not in str(exc) or memory >= ARENA_MOST:
+                raise
+            memory *= 4
+
+
+def _gravity_drift(assembly: Assembly, config: CellConfig, asm_pose: np.ndarray, base: str,
+                   fixture_height: float, placed: dict[str, np.ndarray], fixed: set[str],
+                   fastened: list[tuple[str, str]], seconds: float, memory: int,
+                   ) -> tuple[dict[str, dict[str, float]], dict[str, str]]:
     clamped = {pid: placed[pid] for pid in fixed if pid in placed}
     reasons = {frozenset(p): "fastened in the plan" for p in fastened if set(p) <= set(placed)}
 
     def cell_with(welds: list[tuple[str, str]]) -> CellModel:
         return build_cell(assembly, asm_pose, base, config, fixture_height, robot=False,
-                          parts=list(placed), fixed=clamped, start=placed, welds=welds)
+                          parts=list(placed), fixed=clamped, start=placed, welds=welds, memory=memory)
 
     cell = cell_with([])
     mujoco.mj_kinematics(cell.model, cell.data)
