@@ -98,28 +98,35 @@ def track(poses: list[np.ndarray], mount: np.ndarray, q_start: np.ndarray) -> tu
 
 
 def first_collision(state: CellState, samples: np.ndarray, width: float, carry: Carry | None,
-                    allowed: set[frozenset[str]], substeps: int = 1) -> tuple[int, list] | None:
-    """Index and contacts of the first colliding sample (with ``substeps`` joint-space
-    interpolants per interval), or None when the whole move is free.
+                    allowed: set[frozenset[str]], step: float = JOINT_STEP) -> tuple[int, list] | None:
+    """Index of the first sample at or before which the move collides, and the contacts there,
+    or None when the whole move is free.
 
-    Every point is checked; a coarse pass over every :data:`COARSE`-th sample goes first,
-    so that a colliding move (most branches tried) is refused after a few checks, and
-    only the samples before the coarse hit are then searched for the first one."""
-    points = [(k, f) for k in range(len(samples)) for f in range(substeps if k else 1)]
+    The move is checked at every sample and between samples every ``step`` rad of joint
+    travel (the rehearsal replays it at least that finely: a contact between two samples
+    of a Cartesian move counts as one at them). A coarse pass over every :data:`COARSE`-th
+    point goes first, so that a colliding move (most branches tried) is refused after a few
+    checks, and only the points before the coarse hit are then searched for the first one."""
+    points: list[np.ndarray] = []
+    owner: list[int] = []  # the sample each point leads up to
+    for k, q in enumerate(samples):
+        if k:
+            a = samples[k - 1]
+            n = max(1, int(np.ceil(np.abs(q - a).max() / step)))
+            points += [a + (q - a) * (f / n) for f in range(1, n)]
+            owner += [k] * (n - 1)
+        points.append(q)
+        owner.append(k)
 
-    def hits_at(k: int, f: int) -> list:
-        q = samples[k] if f == 0 else samples[k - 1] + (samples[k] - samples[k - 1]) * f / substeps
-        return state.collisions(q, width, carry, allowed, first=True)
+    def hits_at(i: int) -> list:
+        return state.collisions(points[i], width, carry, allowed, first=True)
 
-    coarse = points[::COARSE]
-    end = next((i * COARSE for i, p in enumerate(coarse) if hits_at(*p)), None)
-    for i, p in enumerate(points if end is None else points[:end + 1]):
+    end = next((i for i in range(0, len(points), COARSE) if hits_at(i)), None)
+    for i in range(len(points) if end is None else end + 1):
         if i % COARSE == 0 and i != end:
             continue  # free in the coarse pass
-        if hits_at(*p):
-            k, f = p
-            q = samples[k] if f == 0 else samples[k - 1] + (samples[k] - samples[k - 1]) * f / substeps
-            return k, state.collisions(q, width, carry, allowed)
+        if hits_at(i):
+            return owner[i], state.collisions(points[i], width, carry, allowed)
     return None
 
 

@@ -423,7 +423,7 @@ class MotionPlanner:
                 raise StepFailure(f"{label}: wrist 3 cannot turn back within its limits")
             turn = Segment("movej", f"{label} wrist regrasp: turn back", np.array([q_back, turned]),
                            time_movej(np.array([q_back, turned])), grasp.open_width, None, free)
-            hit = first_collision(self.state, turn.q, grasp.open_width, None, free, substeps=24)
+            hit = first_collision(self.state, turn.q, grasp.open_width, None, free)
             if hit is not None:
                 raise StepFailure(f"{label} wrist regrasp: collision {format_contacts(hit[1])}")
             again = self._line(back[::-1], turned, f"{label} wrist regrasp: approach", grasp.open_width,
