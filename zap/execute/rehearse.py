@@ -101,34 +101,44 @@ class Replay:
         self.frames: list[np.ndarray] = []
         self.renderer, self.film_error = frame_renderer(cell.model, *size, camera, renderer) if film \
             else (None, None)
-        robot = sorted(cell.robot_geoms)
-        cell.model.geom_margin[robot] = CLEARANCE_RANGE
+        self._robot = sorted(cell.robot_geoms)
 
     def _frame(self) -> None:
         if self.renderer is not None:
             mujoco.mj_forward(self.cell.model, self.cell.data)
             self.frames.append(self.renderer.render(self.cell.data))
 
-    def _check(self, seg: dict, carried: str | None, check: StepCheck) -> None:
-        allowed = {frozenset(p) for p in seg["allowed_contacts"]}
-        moving = {"robot", "gripper"} | ({f"part:{carried}"} if carried else set())
+    def _contacts(self, carried: str | None, margin: float, allowed: set) -> list:
+        """MuJoCo's contacts at the current state with the robot's geoms given ``margin``, of
+        pairs with something that moves and that the segment does not allow: (labels, contact)."""
+        self.cell.model.geom_margin[self._robot] = margin
         mujoco.mj_kinematics(self.cell.model, self.cell.data)
         mujoco.mj_collision(self.cell.model, self.cell.data)
+        moving = {"robot", "gripper"} | ({f"part:{carried}"} if carried else set())
+        out = []
         for c in self.cell.data.contact[: self.cell.data.ncon]:
             a, b = self.cell.label(int(c.geom1)), self.cell.label(int(c.geom2))
-            if a not in moving and b not in moving:
-                continue
             key = frozenset((a, b))
             held = carried is not None and key == frozenset(("gripper", f"part:{carried}"))
-            if key in allowed or held:
-                continue
-            if {a, b} & {"robot", "gripper"} and not {a, b} <= {"robot", "gripper"}:
-                # clearance to the world; the arm's own links sit closer to each other by design
-                check.min_clearance = min(check.min_clearance, max(0.0, float(c.dist)))
+            if (a in moving or b in moving) and key not in allowed and not held:
+                out.append(((a, b), c))
+        return out
+
+    def _check(self, seg: dict, carried: str | None, check: StepCheck) -> None:
+        """Contacts as the motion planner judged them (no margin), then the clearance with the
+        robot's geoms given a margin. Two passes, because MuJoCo computes a penetration with
+        a margin on the shapes inflated by it: with 5 cm, a pad resting 0.5 mm on a placed
+        part read as 4.9 mm into it (suite 113_toy)."""
+        allowed = {frozenset(p) for p in seg["allowed_contacts"]}
+        for (a, b), c in self._contacts(carried, 0.0, allowed):
             if c.dist < -TOUCH and not any(self.cell.outside_mesh(int(g), np.asarray(c.pos), TOUCH)
                                            for g in (c.geom1, c.geom2)):
                 name = " / ".join(sorted((a, b)))
                 check.unexpected[name] = max(check.unexpected.get(name, 0.0), float(-c.dist))
+        for (a, b), c in self._contacts(carried, CLEARANCE_RANGE, allowed):
+            if {a, b} & {"robot", "gripper"} and not {a, b} <= {"robot", "gripper"}:
+                # clearance to the world; the arm's own links sit closer to each other by design
+                check.min_clearance = min(check.min_clearance, max(0.0, float(c.dist)))
 
     def run_segment(self, seg: dict, check: StepCheck, t_film: list[float]) -> None:
         carried = seg["carried"]
