@@ -18,6 +18,7 @@ from zap.cli.main import main
 from zap.execute.cell import CellConfig, assembly_pose, build_cell
 from zap.execute.grasps import Grasp
 from zap.execute.plan_input import read_plan
+from zap.execute.regrasp import find_chain, gripper_points
 from zap.execute.run import execute
 from zap.execute.steps import MotionPlanner, StepMotions
 
@@ -129,3 +130,42 @@ def test_the_lamp_base_staged_upright_is_regrasped_for_a_grasp_from_its_undersid
     assert planner.poses["0"] is last or np.allclose(planner.poses["0"], last)
     assert (last[:3, :3] @ np.asarray(plan_grasp.approach))[2] < 0.3
     assert segs[-1].label.endswith("pick after regrasp lift") and segs[-1].carry.part == "0"
+
+
+
+def test_a_cap_screw_staged_on_its_head_is_laid_down_and_stood_on_its_foot():
+    """The suite's 004_factory (housing_cover, 3 parts, its seed): the 10 mm cap screw is
+    staged standing on its head, and the plan's grasp comes from above the head as
+    assembled. Turning it over takes a set-down lying, which needs a grasp slanted steeply
+    at the standing screw (near its top) and gently at the lying one, its fingertips clear
+    of the table: slanted by 45 deg, the 22 mm wide fingertips reach 8 mm below their
+    contacts, into the table beside a 10 mm screw lying down (before, the graph took such
+    a grasp for free with the gripper open, and the closed fingers hit the table at the lift)."""
+    from zap.bench.suite.build import generate
+    from zap.execute.grasps import grasps_from_above
+    from zap.perception.staging import stage
+
+    assembly = generate("housing_cover", 3, 1818006483)
+    screw = assembly.part("1").mesh
+    cfg = CellConfig()
+    staged = cfg.staging @ next(p.transform for p in stage(assembly).parts if p.id == "1")
+    asm_pose = assembly_pose(assembly, "0", np.eye(3), 0.0, cfg)
+    cell = build_cell(assembly, asm_pose, "0", cfg, parts=["1"])
+    planner = MotionPlanner(cell, cfg, asm_pose, {"1": screw}, set(), {"1": staged})
+    plan_grasp = grasps_from_above(screw, np.eye(4))[0]  # straight down on the assembled head
+    graph = planner.regrasp_graph("1", plan_grasp)
+    assert not graph.free(0, plan_grasp)  # from under the staged screw: into the table
+    found = find_chain(graph, lambda chain: planner._carry_out("1", plan_grasp, chain, "step 1"))
+    assert not isinstance(found, str), found
+    chain, segments = found
+    assert len(chain) == 2
+    lying, upright = (down.part_pose for down in chain)
+    axis = np.asarray(screw.principal_inertia_vectors)[0]  # the long axis (lying, on head and tip)
+    assert abs((lying[:3, :3] @ axis)[2]) < 0.3 and abs((upright[:3, :3] @ axis)[2]) > 0.98
+    # closed on the screw, the fingertips stay above the table at every pick and set-down
+    for down, before in zip(chain, [staged, lying], strict=True):
+        closed = gripper_points(planner.cell, down.grasp.closed_width)
+        for pose in (before, down.part_pose):
+            tcp = pose @ down.grasp.tcp_in_part()
+            assert float((closed @ tcp[2, :3]).min() + tcp[2, 3]) > -1e-3
+    assert segments[-1].label.endswith("pick after regrasp lift")

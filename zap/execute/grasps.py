@@ -19,13 +19,21 @@ checks, never here.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import trimesh
 
 from zap.errors import ZapError
 from zap.execute.robot import GRIPPER
-from zap.verify.gripper import TIP_TOP, fingertip_reach, pad_contact
+from zap.verify.gripper import (
+    FINGER_HALF_WIDTH,
+    TIP_SPLIT,
+    TIP_TOP,
+    fingertip_reach,
+    gripper_boxes,
+    pad_contact,
+)
 
 #: The pads close this far past the part's width (m): how tightly the part is squeezed.
 SQUEEZE = 0.002
@@ -60,13 +68,19 @@ class Grasp:
                 "approach": [round(c, 6) for c in self.approach], "width": round(self.width, 6)}
 
     def tcp_in_part(self) -> np.ndarray:
-        """The TCP pose (4x4) in the part's mesh frame."""
+        """The TCP pose (4x4, read-only) in the part's mesh frame."""
+        return self._tcp
+
+    @cached_property
+    def _tcp(self) -> np.ndarray:
+        # computed once: a regrasp graph tests each grasp at dozens of poses
         z = np.array(self.approach) / np.linalg.norm(self.approach)
         x = np.array(self.closing_axis) - (np.array(self.closing_axis) @ z) * z
         x /= np.linalg.norm(x)  # exactly orthonormal: the IK rejects poses that are not
         t = np.eye(4)
         t[:3, :3] = np.column_stack([x, np.cross(z, x), z])
         t[:3, 3] = self.center
+        t.setflags(write=False)
         return t
 
     @property
@@ -80,9 +94,16 @@ class Grasp:
 
 #: Gap (m) the fingertips of a grasp from above keep to the surface the part lies on.
 TABLE_GAP = 0.0005
-#: Tilt (rad) of the slanted grasps from above, and their contacts' depth below the top (m):
-#: the grasps that can stand a flat part (a wheel) up on its rim at a regrasp.
-TILT, TILT_DEPTH = np.radians(45.0), 0.0015
+#: Tilts (rad) from the vertical of the slanted grasps from above, and their contacts' depth
+#: below the top (m): the grasps that can stand a flat part (a wheel) up on its rim, or lay
+#: a standing pin down and stand it on its other end, at a regrasp.
+TILTS, TILT_DEPTH = np.radians((45.0, 30.0, 20.0, 60.0, 70.0)), 0.0015
+#: Where along the tilt a slanted grasp holds the part: its footprint's middle, or this far
+#: (m) inside either end (a pin stood on its end is held near its top, clear of the table).
+END_INSET = 0.004
+#: Surface samples that decide whether both pads of a slanted grasp bear on the part, and
+#: how close (m) to a pad's plane a sample counts as bearing on it.
+ENGAGE_SAMPLES, ENGAGE_BAND = 2000, 0.0015
 
 
 def grasps_from_above(mesh: trimesh.Trimesh, pose: np.ndarray) -> list[Grasp]:
@@ -95,9 +116,9 @@ def grasps_from_above(mesh: trimesh.Trimesh, pose: np.ndarray) -> list[Grasp]:
     so the fingertips stop :data:`TABLE_GAP` above the part's lowest point, as long as
     the contacts stay on the pads (:func:`zap.verify.gripper.fingertip_reach`); the footprint
     is that of the part above the fingertips (on a tall part, its top). Then the
-    same closings slanted by :data:`TILT` about the closing line, held by the fingertips
-    near the top: set down on its side, such a grasp is slanted, not level with the
-    part's centre (a level grasp of a 40 mm wheel on its rim puts the palm into the table).
+    same closings slanted about the closing line (:func:`_slanted`): set down on its
+    side, such a grasp is slanted, not level with the part's centre (a level grasp of a
+    40 mm wheel on its rim puts the palm into the table).
     """
     rot, shift = np.asarray(pose)[:3, :3], np.asarray(pose)[:3, 3]
     verts = np.asarray(mesh.vertices) @ rot.T + shift
@@ -114,7 +135,9 @@ def grasps_from_above(mesh: trimesh.Trimesh, pose: np.ndarray) -> list[Grasp]:
         d = np.cos(phi) * axes[0] + np.sin(phi) * axes[1]
         if np.ptp(flat @ d) <= 1.02 * narrow:
             closings.append(d)
+    surface = None
     out, tilted = [], []
+    principal = closings[:2]
     for d in sorted(closings, key=lambda d: float(np.ptp(flat @ d))):
         along = flat @ d
         width = float(np.ptp(along))
@@ -122,23 +145,60 @@ def grasps_from_above(mesh: trimesh.Trimesh, pose: np.ndarray) -> list[Grasp]:
             continue
         tip = pad_contact(max(0.0, width - SQUEEZE))[1] + TIP_TOP  # the closed pads' end
         back = max(0.0, low + TABLE_GAP + tip - contact)
-        if back > fingertip_reach(width):
-            continue  # the contacts would be off the pads' ends
         mid = verts[:, :2].mean(axis=0) + d * (along.min() + along.max()) / 2
         closing = np.array([*d, 0.0])
-        down = np.array([0.0, 0.0, -1.0])
-        centre = np.array([*mid, contact + back])
-        out.append(Grasp(tuple(rot.T @ (centre - shift)), tuple(rot.T @ closing), tuple(rot.T @ down),
-                         width))
-        # tilted about the closing line, the fingertips on the contacts just below the top
-        high = np.array([*mid, max((low + top) / 2, top - TILT_DEPTH)])
-        side = np.cross(down, closing)
-        for tilt in (TILT, -TILT):
-            approach = np.cos(tilt) * down + np.sin(tilt) * side
-            centre = high - fingertip_reach(width) * approach
-            tilted.append(Grasp(tuple(rot.T @ (centre - shift)), tuple(rot.T @ closing),
-                                tuple(rot.T @ approach), width))
+        if back <= fingertip_reach(width):  # else the contacts would be off the pads' ends
+            centre = np.array([*mid, contact + back])
+            out.append(Grasp(tuple(rot.T @ (centre - shift)), tuple(rot.T @ closing),
+                             tuple(rot.T @ np.array([0.0, 0.0, -1.0])), width))
+        if not any(d is c for c in principal):
+            continue  # slanted across the principal axes only: the graph turns each pose anyway
+        if surface is None:
+            points = trimesh.sample.sample_surface(mesh, ENGAGE_SAMPLES, seed=0)[0]
+            surface = np.asarray(points) @ rot.T + shift
+        tilted += [Grasp(tuple(rot.T @ (c - shift)), tuple(rot.T @ closing), tuple(rot.T @ a), width)
+                   for c, a in _slanted(surface, closing, mid, low, top, width)]
     return out + tilted
+
+
+def _slanted(surface: np.ndarray, closing: np.ndarray, mid: np.ndarray, low: float, top: float,
+             width: float) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(TCP centre, approach) of the grasps across ``closing`` slanted about it by each of
+    :data:`TILTS`, both ways, held by the fingertips just below the top of the part (points
+    ``surface``, cell frame) at its middle or near either end along the slant.
+
+    Why the lower tilts and the ends: slanted by 45 deg, the 22 mm wide fingertips reach
+    8 mm below their contacts, into the table under a part 10 mm tall (a lying pin); and
+    a pin is stood on its end only by a grasp near that end's opposite. Each grasp is
+    raised until the verifier's gripper boxes (which contain the 2F-85's collision hulls),
+    open and closed, stay :data:`TABLE_GAP` above the table, and kept only if both pads
+    then still bear on the part (surface points within :data:`ENGAGE_BAND` of each pad's
+    plane, inside the pad)."""
+    down = np.array([0.0, 0.0, -1.0])
+    side = np.cross(down, closing)
+    slant = (surface - np.array([*mid, 0.0])) @ side
+    across = (surface - np.array([*mid, 0.0])) @ closing
+    ends = (0.5 * (slant.min() + slant.max()), slant.min() + END_INSET, slant.max() - END_INSET)
+    open_w, closed_w = min(GRIPPER.stroke, width + OPEN_MARGIN), max(0.0, width - SQUEEZE)
+    corners = [np.vstack([b.corners() for b in gripper_boxes(w)]) for w in (open_w, closed_w)]
+    half, z_pad = pad_contact(closed_w)
+    out = []
+    for tilt in TILTS:
+        for sign in (1.0, -1.0):
+            approach = np.cos(tilt) * down + sign * np.sin(tilt) * side
+            frame = np.column_stack([closing, np.cross(approach, closing), approach])
+            for s in dict.fromkeys(ends):
+                high = np.array([*mid, max((low + top) / 2, top - TILT_DEPTH)]) + s * side
+                centre = high - fingertip_reach(width) * approach
+                lowest = min(float((c @ frame.T)[:, 2].min()) for c in corners) + centre[2]
+                centre[2] += max(0.0, low + TABLE_GAP - lowest)
+                local = (surface - centre) @ frame  # the part in the TCP frame
+                window = ((np.abs(local[:, 1]) <= FINGER_HALF_WIDTH)
+                          & (local[:, 2] >= z_pad + TIP_SPLIT) & (local[:, 2] <= z_pad + TIP_TOP))
+                near = np.abs(np.abs(across) - width / 2) <= ENGAGE_BAND
+                if (window & near & (across > 0)).any() and (window & near & (across < 0)).any():
+                    out.append((centre, approach))
+    return out
 
 
 #: Surface samples tried for antipodal grasps, and the most antipodal pairs kept.

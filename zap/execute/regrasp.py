@@ -11,8 +11,8 @@ free. Breadth-first search gives the shortest chain (fewest set-downs, at most
 :data:`MAX_SET_DOWNS`); a lamp base must be turned over, which no single grasp of it
 does, so it needs two.
 
-Edges are tested cheapest first: a grasp whose open gripper reaches below the table top
-at a pose is dropped by a vector test on the gripper's collision hulls; only the rest go
+Edges are tested cheapest first: a grasp whose gripper, open or closed, reaches below the
+table top at a pose is dropped by a vector test on the gripper's collision hulls; only the rest go
 to the cell's IK and collision check. The motions of a chain (OMPL transfers, approach
 and lift lines) are only planned for the chain the search returns; when one of its
 links cannot be carried out, that link is removed from the graph and the search runs
@@ -159,12 +159,16 @@ class RegraspGraph:
         return self._free[key]
 
     def _into_table(self, node: int, grasp: Grasp) -> bool:
+        """Does the gripper reach below the table top, open (approaching) or closed (holding the
+        part before the lift)? Closing, the pads move along the approach by up to 14 mm."""
         self.tests["table"] += 1
-        width = round(grasp.open_width, 4)
-        if width not in self._widths:
-            self._widths[width] = self._points(width)
         tcp = self.nodes[node] @ grasp.tcp_in_part()
-        return float((self._widths[width] @ tcp[2, :3]).min() + tcp[2, 3]) < -TOUCH
+        for width in (round(grasp.open_width, 4), round(grasp.closed_width, 4)):
+            if width not in self._widths:
+                self._widths[width] = self._points(width)
+            if float((self._widths[width] @ tcp[2, :3]).min() + tcp[2, 3]) < -TOUCH:
+                return True
+        return False
 
     def _cell_blocked(self, node: int, grasp: Grasp) -> bool:
         self.tests["cell"] += 1

@@ -135,7 +135,7 @@ def execution_json(run: Execution, assembly_dir: Path | None) -> dict:
                       "plan_grasp": plan_grasp.to_json(),
                       "pick_grasp": s.pick_grasp.to_json() if s.pick_grasp else None,
                       "regrasps": s.regrasps, "set_downs": [d.to_json() for d in s.set_downs],
-                      "hold": list(s.hold),
+                      "hold": list(s.hold), "path_skipped_m": round(s.path_skipped, 4),
                       "fastened_to": run.fastened.get(s.step, []),
                       "checks": {"reachable": s.reachable, "failure": s.failure},
                       "planning_seconds": round(s.planning_seconds, 3),

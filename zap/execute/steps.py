@@ -85,6 +85,7 @@ class StepMotions:
     regrasps: list[str] = field(default_factory=list)
     set_downs: list[SetDown] = field(default_factory=list)  # a regrasp's chain through stable poses
     failure: str | None = None
+    path_skipped: float = 0.0  # m of the verified path's far end out of reach, left to the transfer
     planning_seconds: float = 0.0
     transfer_seconds: float = 0.0
 
@@ -200,7 +201,13 @@ class MotionPlanner:
             if hits:
                 failures.append((1, f"the open gripper collides at the pick: {format_contacts(hits)}"))
                 continue
-            # closed, the pads squeeze the part by SQUEEZE; deeper means fingers cutting into it
+            # closed, the pads squeeze the part by SQUEEZE; deeper means fingers cutting into
+            # it; closing moves the pads along the approach, so they must stay out of the rest
+            held = {pair("gripper", f"part:{part}")}
+            hits = self.state.collisions(q_pick, grasp.closed_width, None, held)
+            if hits:
+                failures.append((1, f"the closed gripper collides at the pick: {format_contacts(hits)}"))
+                continue
             hits = self.state.collisions(q_pick, grasp.closed_width, None, set(), depth=PINCH_DEPTH)
             if hits:
                 failures.append((1, f"the closed fingers cut into the part: {format_contacts(hits)}"))
@@ -273,7 +280,13 @@ class MotionPlanner:
             carry = Carry(part, np.linalg.inv(grasp.tcp_in_part()))
             self.poses.pop(part, None)
             self._apply_poses()
-            insertion, why = self._insertion(tcp_path, part_poses, grasp, carry, insert_allowed, label)
+            entry = self._path_entry(tcp_path)
+            if entry is None:
+                first_why = first_why or (f"{label}: no IK solution at the pre-insertion pose nor anywhere "
+                                          f"along the insertion path (out of the arm's reach?)")
+                continue
+            insertion, why = self._insertion(tcp_path[entry:], part_poses[entry:], grasp, carry,
+                                             insert_allowed, label)
             if insertion is None:
                 first_why = first_why or why
                 continue
@@ -297,6 +310,7 @@ class MotionPlanner:
         if grasp is not step.grasp:
             motions.grasp = grasp
             motions.regrasps.append(f"the plan's grasp was replaced ({first_why})")
+        motions.path_skipped = float(np.linalg.norm(part_poses[entry][:3, 3] - part_poses[0][:3, 3]))
         q_pre = insertion[0].q[0]
         motions.pick_grasp = motions.pick_grasp or grasp
         q_lifted = segs[-1].q[-1]
@@ -318,11 +332,18 @@ class MotionPlanner:
         self.q = retreat.q[-1]
         self.width = grasp.open_width
 
+    def _path_entry(self, tcp_path: list[np.ndarray]) -> int | None:
+        """Index of the first TCP pose of the insertion the arm reaches (0: the pre-insertion
+        pose), or None when it reaches none. Why: the verified path starts where the part is
+        clear of the product's bounding box, which above a tall product (furniture, 0.4-1 m)
+        is beyond the UR5e's reach; the path's far end is free space, so the collision-checked
+        transfer carries the part to the first pose in reach instead, and the insertion follows
+        the verified path from there."""
+        return next((k for k, tcp in enumerate(tcp_path) if robot.ik_solutions(tcp, self.mount)), None)
+
     def _insertion(self, tcp_path: list[np.ndarray], part_poses: list[np.ndarray], grasp: Grasp,
                    carry: Carry, allowed: set, label: str) -> tuple[list[Segment] | None, str]:
         branches = self._ik_candidates(tcp_path[0], self.q)
-        if not branches:
-            return None, f"{label}: no IK solution at the pre-insertion pose (out of the arm's reach?)"
         failures: list[str] = []
         for q0 in branches:
             segs: list[Segment] = []
