@@ -8,6 +8,7 @@ staged upright while the plan grips it from its underside, is set down on its si
 """
 
 import json
+from functools import partial
 
 import numpy as np
 import pytest
@@ -152,7 +153,8 @@ def test_a_cap_screw_staged_on_its_head_is_laid_down_and_stood_on_its_foot():
     asm_pose = assembly_pose(assembly, "0", np.eye(3), 0.0, cfg)
     cell = build_cell(assembly, asm_pose, "0", cfg, parts=["1"])
     planner = MotionPlanner(cell, cfg, asm_pose, {"1": screw}, set(), {"1": staged})
-    plan_grasp = grasps_from_above(screw, np.eye(4))[0]  # straight down on the assembled head
+    hull = partial(gripper_points, planner.cell)
+    plan_grasp = grasps_from_above(screw, np.eye(4), hull)[0]  # straight down on the assembled head
     graph = planner.regrasp_graph("1", plan_grasp)
     assert not graph.free(0, plan_grasp)  # from under the staged screw: into the table
     found = find_chain(graph, lambda chain: planner._carry_out("1", plan_grasp, chain, "step 1"))

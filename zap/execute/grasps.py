@@ -18,6 +18,7 @@ checks, never here.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -31,14 +32,22 @@ from zap.verify.gripper import (
     TIP_SPLIT,
     TIP_TOP,
     fingertip_reach,
-    gripper_boxes,
     pad_contact,
 )
 
 #: The pads close this far past the part's width (m): how tightly the part is squeezed.
 SQUEEZE = 0.002
-#: Extra opening beyond the grasp width while the fingers approach or leave (m).
+#: Extra opening beyond the grasp width while the fingers approach or leave (m), as far as
+#: the stroke allows.
 OPEN_MARGIN = 0.012
+#: The least extra opening (m) a proposed grasp leaves: a 77.7 mm ring is approached with
+#: the gripper fully open (85 mm), 3.6 mm to spare each side; collisions decide the rest.
+MIN_OPEN_MARGIN = 0.004
+
+
+def spans(width: float) -> bool:
+    """Can the open gripper straddle a part ``width`` across, with :data:`MIN_OPEN_MARGIN`?"""
+    return width <= GRIPPER.stroke - MIN_OPEN_MARGIN
 
 
 @dataclass(frozen=True)
@@ -101,12 +110,13 @@ TILTS, TILT_DEPTH = np.radians((45.0, 30.0, 20.0, 60.0, 70.0)), 0.0015
 #: Where along the tilt a slanted grasp holds the part: its footprint's middle, or this far
 #: (m) inside either end (a pin stood on its end is held near its top, clear of the table).
 END_INSET = 0.004
-#: Surface samples that decide whether both pads of a slanted grasp bear on the part, and
-#: how close (m) to a pad's plane a sample counts as bearing on it.
-ENGAGE_SAMPLES, ENGAGE_BAND = 2000, 0.0015
+#: Surface samples that measure what lies between the pads of a slanted grasp, and the
+#: narrowest width (m) held.
+ENGAGE_SAMPLES, MIN_WIDTH = 2000, 0.003
 
 
-def grasps_from_above(mesh: trimesh.Trimesh, pose: np.ndarray) -> list[Grasp]:
+def grasps_from_above(mesh: trimesh.Trimesh, pose: np.ndarray,
+                      hull: Callable[[float], np.ndarray]) -> list[Grasp]:
     """Grasps straight down on the part lying at ``pose`` (cell frame), in its mesh frame.
 
     Why: the candidates of :func:`candidate_grasps` know nothing of how a part lies, and a
@@ -118,7 +128,9 @@ def grasps_from_above(mesh: trimesh.Trimesh, pose: np.ndarray) -> list[Grasp]:
     is that of the part above the fingertips (on a tall part, its top). Then the
     same closings slanted about the closing line (:func:`_slanted`): set down on its
     side, such a grasp is slanted, not level with the part's centre (a level grasp of a
-    40 mm wheel on its rim puts the palm into the table).
+    40 mm wheel on its rim puts the palm into the table). ``hull(width)`` gives the
+    gripper's collision-hull vertices in the TCP frame at an opening
+    (:func:`zap.execute.regrasp.gripper_points`).
     """
     rot, shift = np.asarray(pose)[:3, :3], np.asarray(pose)[:3, 3]
     verts = np.asarray(mesh.vertices) @ rot.T + shift
@@ -141,7 +153,7 @@ def grasps_from_above(mesh: trimesh.Trimesh, pose: np.ndarray) -> list[Grasp]:
     for d in sorted(closings, key=lambda d: float(np.ptp(flat @ d))):
         along = flat @ d
         width = float(np.ptp(along))
-        if width > GRIPPER.stroke - OPEN_MARGIN:
+        if not spans(width):
             continue
         tip = pad_contact(max(0.0, width - SQUEEZE))[1] + TIP_TOP  # the closed pads' end
         back = max(0.0, low + TABLE_GAP + tip - contact)
@@ -151,53 +163,60 @@ def grasps_from_above(mesh: trimesh.Trimesh, pose: np.ndarray) -> list[Grasp]:
             centre = np.array([*mid, contact + back])
             out.append(Grasp(tuple(rot.T @ (centre - shift)), tuple(rot.T @ closing),
                              tuple(rot.T @ np.array([0.0, 0.0, -1.0])), width))
-        if not any(d is c for c in principal):
-            continue  # slanted across the principal axes only: the graph turns each pose anyway
         if surface is None:
             points = trimesh.sample.sample_surface(mesh, ENGAGE_SAMPLES, seed=0)[0]
             surface = np.asarray(points) @ rot.T + shift
-        tilted += [Grasp(tuple(rot.T @ (c - shift)), tuple(rot.T @ closing), tuple(rot.T @ a), width)
-                   for c, a in _slanted(surface, closing, mid, low, top, width)]
+        tilted += [Grasp(tuple(rot.T @ (c - shift)), tuple(rot.T @ closing), tuple(rot.T @ a), w)
+                   for c, a, w in _slanted(surface, closing, mid, low, top, width, hull,
+                                           full=any(d is c for c in principal))]
     return out + tilted
 
 
 def _slanted(surface: np.ndarray, closing: np.ndarray, mid: np.ndarray, low: float, top: float,
-             width: float) -> list[tuple[np.ndarray, np.ndarray]]:
-    """(TCP centre, approach) of the grasps across ``closing`` slanted about it by each of
-    :data:`TILTS`, both ways, held by the fingertips just below the top of the part (points
+             width: float, hull: Callable[[float], np.ndarray], full: bool = True,
+             ) -> list[tuple[np.ndarray, np.ndarray, float]]:
+    """(TCP centre, approach, width) of the grasps across ``closing`` slanted about it by each
+    of :data:`TILTS`, both ways, held by the fingertips just below the top of the part (points
     ``surface``, cell frame) at its middle or near either end along the slant.
 
     Why the lower tilts and the ends: slanted by 45 deg, the 22 mm wide fingertips reach
     8 mm below their contacts, into the table under a part 10 mm tall (a lying pin); and
     a pin is stood on its end only by a grasp near that end's opposite. Each grasp is
-    raised until the verifier's gripper boxes (which contain the 2F-85's collision hulls),
-    open and closed, stay :data:`TABLE_GAP` above the table, and kept only if both pads
-    then still bear on the part (surface points within :data:`ENGAGE_BAND` of each pad's
-    plane, inside the pad)."""
+    raised until the gripper's collision hulls, open and closed, stay :data:`TABLE_GAP`
+    above the table; its width is what of the part lies between the pads there (the
+    surface samples inside the pads' outline), and it is centred on that: a lamp base
+    held near its top closes on its 28 mm neck, not on its 44 mm foot, which the pads
+    would not touch. Not ``full`` (a round footprint's other closings, which only turn
+    the gripper about the vertical): the first tilt at the middle only, so that the
+    graph does not grow by dozens of grasps per closing."""
     down = np.array([0.0, 0.0, -1.0])
     side = np.cross(down, closing)
     slant = (surface - np.array([*mid, 0.0])) @ side
-    across = (surface - np.array([*mid, 0.0])) @ closing
     ends = (0.5 * (slant.min() + slant.max()), slant.min() + END_INSET, slant.max() - END_INSET)
-    open_w, closed_w = min(GRIPPER.stroke, width + OPEN_MARGIN), max(0.0, width - SQUEEZE)
-    corners = [np.vstack([b.corners() for b in gripper_boxes(w)]) for w in (open_w, closed_w)]
-    half, z_pad = pad_contact(closed_w)
+    ends, tilts = (ends, TILTS) if full else (ends[:1], TILTS[:1])
     out = []
-    for tilt in TILTS:
+    for tilt in tilts:
         for sign in (1.0, -1.0):
             approach = np.cos(tilt) * down + sign * np.sin(tilt) * side
             frame = np.column_stack([closing, np.cross(approach, closing), approach])
             for s in dict.fromkeys(ends):
                 high = np.array([*mid, max((low + top) / 2, top - TILT_DEPTH)]) + s * side
-                centre = high - fingertip_reach(width) * approach
-                lowest = min(float((c @ frame.T)[:, 2].min()) for c in corners) + centre[2]
-                centre[2] += max(0.0, low + TABLE_GAP - lowest)
-                local = (surface - centre) @ frame  # the part in the TCP frame
-                window = ((np.abs(local[:, 1]) <= FINGER_HALF_WIDTH)
-                          & (local[:, 2] >= z_pad + TIP_SPLIT) & (local[:, 2] <= z_pad + TIP_TOP))
-                near = np.abs(np.abs(across) - width / 2) <= ENGAGE_BAND
-                if (window & near & (across > 0)).any() and (window & near & (across < 0)).any():
-                    out.append((centre, approach))
+                centre, w = high - fingertip_reach(width) * approach, width
+                for _ in range(2):  # the width between the pads moves them along the arc
+                    open_w, closed_w = min(GRIPPER.stroke, w + OPEN_MARGIN), max(0.0, w - SQUEEZE)
+                    lowest = min(float((hull(x) @ frame.T)[:, 2].min()) for x in (open_w, closed_w))
+                    centre[2] += max(0.0, low + TABLE_GAP - lowest - centre[2])
+                    local = (surface - centre) @ frame  # the part in the TCP frame
+                    z_pad = pad_contact(closed_w)[1]
+                    held = local[(np.abs(local[:, 1]) <= FINGER_HALF_WIDTH)
+                                 & (local[:, 2] >= z_pad + TIP_SPLIT) & (local[:, 2] <= z_pad + TIP_TOP), 0]
+                    if len(held) < 2:
+                        break
+                    w = float(np.ptp(held))
+                    centre = centre + closing * 0.5 * (held.max() + held.min())
+                else:
+                    if w >= MIN_WIDTH and spans(w):
+                        out.append((centre, approach, w))
     return out
 
 
@@ -218,7 +237,7 @@ def _antipodal_grasps(mesh: trimesh.Trimesh) -> list[Grasp]:
     pairs = []
     for loc, r, t in zip(hits, rays, tri, strict=True):
         width = float(np.linalg.norm(loc - points[r]))
-        if 0.003 < width < GRIPPER.stroke - OPEN_MARGIN and normals[r] @ mesh.face_normals[t] < -0.966:
+        if width > 0.003 and spans(width) and normals[r] @ mesh.face_normals[t] < -0.966:
             pairs.append((width, points[r], loc, normals[r]))
     pairs.sort(key=lambda p: p[0])
     out: list[Grasp] = []
@@ -243,7 +262,7 @@ def _box_grasps(mesh: trimesh.Trimesh) -> list[Grasp]:
     extents = np.asarray(box.primitive.extents)
     out: list[Grasp] = []
     for k in np.argsort(extents):
-        if extents[k] > GRIPPER.stroke - OPEN_MARGIN:
+        if not spans(extents[k]):
             continue
         for j in range(3):
             if j == k:

@@ -139,13 +139,13 @@ class RegraspGraph:
         self.plan_grasp = plan_grasp
         # grasps from above the part as it lies at each node first (they leave the table
         # clear there), then the part's box and antipodal grasps
+        self._blocked, self._points = blocked, points
+        self._widths: dict[float, np.ndarray] = {}
         grasps: list[Grasp] = []
         for pose in self.nodes:
-            grasps += grasps_from_above(mesh, pose)
+            grasps += grasps_from_above(mesh, pose, self.hull)
         self.grasps = list(dict.fromkeys([*grasps, *candidate_grasps(mesh)]))
-        self._blocked, self._points = blocked, points
         self._free: dict[tuple[int, Grasp], bool] = {}
-        self._widths: dict[float, np.ndarray] = {}
         self.dead_picks: set[tuple[int, Grasp]] = set()
         self.dead_set_downs: set[tuple[int, Grasp]] = set()
         self.dead_goals: set[int] = set()
@@ -163,12 +163,17 @@ class RegraspGraph:
         part before the lift)? Closing, the pads move along the approach by up to 14 mm."""
         self.tests["table"] += 1
         tcp = self.nodes[node] @ grasp.tcp_in_part()
-        for width in (round(grasp.open_width, 4), round(grasp.closed_width, 4)):
-            if width not in self._widths:
-                self._widths[width] = self._points(width)
-            if float((self._widths[width] @ tcp[2, :3]).min() + tcp[2, 3]) < -TOUCH:
+        for width in (grasp.open_width, grasp.closed_width):
+            if float((self.hull(width) @ tcp[2, :3]).min() + tcp[2, 3]) < -TOUCH:
                 return True
         return False
+
+    def hull(self, width: float) -> np.ndarray:
+        """The gripper's hull vertices in the TCP frame at opening ``width`` (cached per 0.1 mm)."""
+        key = round(width, 4)
+        if key not in self._widths:
+            self._widths[key] = self._points(key)
+        return self._widths[key]
 
     def _cell_blocked(self, node: int, grasp: Grasp) -> bool:
         self.tests["cell"] += 1
@@ -179,7 +184,11 @@ class RegraspGraph:
 
     def shortest_chain(self, max_set_downs: int = MAX_SET_DOWNS) -> list[tuple[Grasp, int]] | None:
         """The fewest set-downs from the staged pose to a goal, as (grasp, node) links; BFS, each
-        node's links tried in grasp order, nodes in order of their stable pose's probability."""
+        node's links tried in grasp order, nodes in order of their stable pose's probability.
+        None at once when the plan's grasp is free in no pose (no chain can end anywhere):
+        the search over a furniture board's grasps costs minutes and cannot succeed then."""
+        if not any(self.goal(v) for v in range(1, len(self.nodes))):
+            return None
         parent: dict[int, tuple[int, Grasp] | None] = {0: None}
         level = [0]
         for _ in range(max_set_downs):
@@ -224,13 +233,16 @@ class RegraspGraph:
             self.dead_set_downs.add((v, grasp))
 
     def summary(self) -> str:
-        """Where the plan's grasp is free and which poses a grasp of the staged part reaches."""
-        goals = [v for v in range(1, len(self.nodes)) if self.free(v, self.plan_grasp)]
-        reached = sorted({v for g in self.grasps if self.free(0, g)
-                          for v in range(1, len(self.nodes)) if self.free(v, g)})
-        return (f"{self.labels[-1][0]} stable poses, {len(YAWS)} turns each; the plan's grasp is free "
-                f"in {self._poses(goals)}; one grasp of the staged part sets it down in "
-                f"{self._poses(reached)}")
+        """Where the plan's grasp is free and which poses a grasp of the staged part reaches, from
+        the tests the search made (no new ones: testing every grasp at every pose for the line
+        alone cost a furniture board 74 s)."""
+        goals = [v for v in range(1, len(self.nodes)) if self._free.get((v, self.plan_grasp))]
+        text = (f"{self.labels[-1][0]} stable poses, {len(YAWS)} turns each; the plan's grasp is free "
+                f"in {self._poses(goals)}")
+        if not goals:
+            return text
+        reached = sorted({v for (v, g), ok in self._free.items() if ok and v and self._free.get((0, g))})
+        return f"{text}; one grasp of the staged part sets it down in {self._poses(reached)}"
 
     def _poses(self, nodes: list[int]) -> str:
         return "pose " + ", ".join(dict.fromkeys(str(self.labels[v][0]) for v in nodes)) if nodes else "none"

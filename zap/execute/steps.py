@@ -20,6 +20,7 @@ from __future__ import annotations
 import time
 from collections import Counter
 from dataclasses import dataclass, field
+from functools import partial
 
 import mujoco
 import numpy as np
@@ -273,7 +274,8 @@ class MotionPlanner:
             # other candidates nearest the plan's approach
             others = candidate_grasps(self.meshes[part])
             others.sort(key=lambda g: -float(np.dot(g.approach, step.grasp.approach)))
-            grasps += grasps_from_above(self.meshes[part], staged) + others
+            hull = partial(gripper_points, self.cell)
+            grasps += grasps_from_above(self.meshes[part], staged, hull) + others
         first_why, segs = "", None
         for grasp in grasps:
             tcp_path = [p @ grasp.tcp_in_part() for p in part_poses]
