@@ -6,6 +6,8 @@ transforms written as registration.json (the stand-in for issue 14's registratio
 """
 
 import json
+import tempfile
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -131,3 +133,46 @@ def test_a_grasp_that_cannot_insert_is_refused_or_replaced_on_request(cell_dir):
     step = json.loads((cell_dir / "replaced" / "execution.json").read_text())["steps"][0]
     assert step["plan_grasp"]["approach"] == [0.0, 0.0, 1.0] and step["grasp"]["approach"][2] < -0.9
     assert any("replaced" in r for r in step["regrasps"])
+
+
+def test_an_insertion_path_starting_out_of_reach_is_entered_where_the_arm_reaches_it(cell_dir):
+    """A path that starts a metre above the plate (as above a tall product): the transfer
+    carries the block to the first path pose in reach; the insertion follows the rest."""
+    plan = json.loads((cell_dir / "plan.json").read_text())
+    step = plan["sequence"][0]
+    start = np.asarray(step["path"][0])
+    step["path"] = [(start + [0.0, 0.0, 1.0]).tolist(), *step["path"]]
+    (cell_dir / "high.json").write_text(json.dumps(plan))
+    assert _execute(cell_dir, "high.json", "high") == 0
+    ex = json.loads((cell_dir / "high" / "execution.json").read_text())
+    assert ex["success"] and 0.3 < ex["steps"][0]["path_skipped_m"] < 1.0
+    assert ex["steps"][1]["path_skipped_m"] == 0.0
+    assert main(["rehearse", str(cell_dir / "high"), "--no-video"]) == 0
+    report = json.loads((cell_dir / "high" / "rehearsal.json").read_text())
+    assert report["steps"][0]["final_pose_error_mm"] < 1.0
+
+
+def test_a_product_too_long_for_the_fixture_spot_is_turned_in_front_of_the_arm():
+    """The suite's 016_furniture (a table, 3 parts, its seed) as the benchmark plans it (upside
+    down on its top, part 1), 0.78 m long: at the default fixture spot its far end is 0.9 m
+    from the arm's base axis, beyond the UR5e's reach."""
+    from zap.bench.suite.build import generate
+    from zap.execute.cell import FIXTURE_REACH, CellConfig, assembly_pose, place_fixture
+
+    assembly = generate("table", 3, 809899614)
+    upside_down = np.diag([1.0, -1.0, -1.0])
+
+    def farthest(cfg):
+        pose = assembly_pose(assembly, "1", upside_down, 0.0, cfg)
+        verts = np.vstack([assembly.part(p).mesh.vertices for p in assembly.ids]) @ pose[:3, :3].T
+        return float(np.linalg.norm((verts + pose[:3, 3])[:, :2], axis=1).max())
+
+    default = CellConfig()
+    assert farthest(default) > 0.85
+    placed = place_fixture(assembly, "1", upside_down, default)
+    assert farthest(placed) < FIXTURE_REACH and placed.fixture_xy[1] > 0.15  # the +y side
+    # an explicit spot is kept, and so is the default for a product that fits
+    explicit = CellConfig(fixture_xy=(0.45, 0.25), fixture_auto=False)
+    assert place_fixture(assembly, "1", upside_down, explicit) == explicit
+    blocks = load_assembly(write_blocks(Path(tempfile.mkdtemp()) / "asm"))
+    assert place_fixture(blocks, "0", np.eye(3), default) == default

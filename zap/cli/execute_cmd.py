@@ -29,7 +29,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="observation folder with registration.json (default: PLAN's folder/observations)")
     p.add_argument("--out", required=True, help="output folder for execution.json and program.script")
     p.add_argument("--fixture-xy", type=float, nargs=2, default=None, metavar=("X", "Y"),
-                   help="where the fixture stands in the cell (m)")
+                   help="where the fixture stands in the cell (m; default 0.45 0.25, or in front of "
+                        "the arm on its +y side when the product reaches past 0.75 m there)")
     p.add_argument("--mount", type=float, nargs=4, default=None, metavar=("X", "Y", "Z", "YAW"),
                    help="the arm's base pose in the cell (m, rad)")
     p.add_argument("--rehearse", action="store_true", help="also rehearse in MuJoCo and film it")
@@ -49,7 +50,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def cell_from_args(args: argparse.Namespace) -> CellConfig:
     kwargs: dict = {}
     if args.fixture_xy:
-        kwargs["fixture_xy"] = tuple(args.fixture_xy)
+        kwargs["fixture_xy"], kwargs["fixture_auto"] = tuple(args.fixture_xy), False
     if args.mount:
         kwargs["mount_xyz"], kwargs["mount_yaw"] = tuple(args.mount[:3]), args.mount[3]
     return CellConfig(**kwargs)

@@ -16,7 +16,7 @@ driven together (base and shoulder, the gripper's linkage pieces).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import mujoco
@@ -56,6 +56,8 @@ class CellConfig:
     mount_xyz: tuple[float, float, float] = (0.0, 0.0, 0.0)
     mount_yaw: float = 0.0
     fixture_xy: tuple[float, float] = (0.45, 0.25)
+    fixture_yaw: float = 0.0  # the fixture turned about the vertical (the plan's up is kept)
+    fixture_auto: bool = True  # a product too large for fixture_xy is placed by place_fixture
     staging_origin: tuple[float, float] = (0.45, -0.30)
     regrasp_xy: tuple[float, float] = (0.0, -0.45)  # free table spot for setting a part down
     table_size: tuple[float, float] = (1.6, 1.4)  # x, y extent of the table top
@@ -75,15 +77,61 @@ class CellConfig:
 
 def assembly_pose(assembly: Assembly, base: str, rotation: np.ndarray, fixture_height: float,
                   config: CellConfig) -> np.ndarray:
-    """Assembly frame -> cell frame: ``rotation`` applied, base's lowest point on the fixture top,
-    the base's footprint centred on ``fixture_xy``."""
-    verts = np.asarray(assembly.part(base).mesh.vertices) @ np.asarray(rotation).T
+    """Assembly frame -> cell frame: ``rotation`` applied, then ``fixture_yaw`` about the vertical,
+    base's lowest point on the fixture top, the base's footprint centred on ``fixture_xy``."""
+    rotation = Rotation.from_euler("z", config.fixture_yaw).as_matrix() @ np.asarray(rotation)
+    verts = np.asarray(assembly.part(base).mesh.vertices) @ rotation.T
     lo, hi = verts.min(axis=0), verts.max(axis=0)
     t = np.eye(4)
     t[:3, :3] = rotation
     t[:3, 3] = [config.fixture_xy[0] - (lo[0] + hi[0]) / 2, config.fixture_xy[1] - (lo[1] + hi[1]) / 2,
                 fixture_height - lo[2]]
     return t
+
+
+#: Farthest (m) from the arm's base axis a product's footprint may reach at ``fixture_xy``
+#: before :func:`place_fixture` moves it (the UR5e reaches 0.85 m, less with the gripper
+#: pointing down over the product).
+FIXTURE_REACH = 0.75
+#: Clearance (m) from the arm's base axis to the near side of a product placed by
+#: :func:`place_fixture` (the base and shoulder links are 0.09 m in radius).
+FIXTURE_KEEPOUT = 0.15
+
+
+def place_fixture(assembly: Assembly, base: str, rotation: np.ndarray, config: CellConfig) -> CellConfig:
+    """The cell with the fixture where the arm reaches the whole product (in the plan's orientation).
+
+    At ``fixture_xy`` (0.45, 0.25) the far side of a product 0.7-1 m long (furniture) is out
+    of the UR5e's reach. Such a product (footprint reaching past :data:`FIXTURE_REACH`
+    from the arm's base axis there) is turned about the vertical so that its long side
+    faces the arm, and set on the far side of the arm from the staging area (+y), its near
+    side :data:`FIXTURE_KEEPOUT` from the arm's base axis: a 0.78 x 0.34 m bookcase then
+    reaches 0.59 m at its far corners instead of 0.91 m. A product that fits, or an explicit
+    ``fixture_xy`` (``fixture_auto`` False), is left where it is. The plan's up is kept:
+    turning about the vertical changes nothing the planner checked."""
+    if not config.fixture_auto:
+        return config
+    rot = np.asarray(rotation, dtype=float)
+    verts = np.vstack([np.asarray(assembly.part(p).mesh.vertices) for p in assembly.ids]) @ rot.T
+    base_verts = np.asarray(assembly.part(base).mesh.vertices) @ rot.T
+    mount = np.asarray(config.mount_xyz[:2])
+
+    def footprint(yaw: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        turn = Rotation.from_euler("z", yaw).as_matrix()[:2, :2]
+        xy, bxy = verts[:, :2] @ turn.T, base_verts[:, :2] @ turn.T
+        return xy.min(axis=0), xy.max(axis=0), (bxy.min(axis=0) + bxy.max(axis=0)) / 2
+
+    lo, hi, centre = footprint(config.fixture_yaw)
+    shift = np.asarray(config.fixture_xy) - centre  # the product's footprint moves with the base's
+    corners = np.array([[x, y] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])]) + shift
+    if np.linalg.norm(corners - mount, axis=1).max() <= FIXTURE_REACH:
+        return config
+    extents = hi - lo
+    yaw = config.fixture_yaw + (0.0 if extents[0] >= extents[1] else np.pi / 2)  # long side along x
+    lo, hi, centre = footprint(yaw)
+    middle = np.array([mount[0], mount[1] + FIXTURE_KEEPOUT + (hi[1] - lo[1]) / 2])
+    xy = middle + centre - (lo + hi) / 2
+    return replace(config, fixture_xy=(float(xy[0]), float(xy[1])), fixture_yaw=float(yaw))
 
 
 @dataclass

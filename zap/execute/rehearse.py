@@ -193,7 +193,8 @@ def gravity_drift(assembly: Assembly, config: CellConfig, asm_pose: np.ndarray, 
 def cell_config(execution: dict) -> CellConfig:
     c = execution["cell"]
     return CellConfig(mount_xyz=tuple(c["mount_xyz"]), mount_yaw=c["mount_yaw"],
-                      fixture_xy=tuple(c["fixture_xy"]), staging_origin=tuple(c["staging_origin"]),
+                      fixture_xy=tuple(c["fixture_xy"]), fixture_yaw=c.get("fixture_yaw", 0.0),
+                      fixture_auto=False, staging_origin=tuple(c["staging_origin"]),
                       regrasp_xy=tuple(c["regrasp_xy"]))
 
 

@@ -15,7 +15,7 @@ import numpy as np
 
 from zap.assembly import Assembly, ContactGraph, contact_graph
 from zap.execute import robot
-from zap.execute.cell import CellConfig, assembly_pose, build_cell, load_cameras
+from zap.execute.cell import CellConfig, assembly_pose, build_cell, load_cameras, place_fixture
 from zap.execute.plan_input import PlanInput, read_staging
 from zap.execute.steps import HOME, MotionPlanner, Segment, StepMotions
 from zap.execute.urscript import urscript
@@ -71,7 +71,7 @@ def execute(assembly: Assembly, plan: PlanInput, obs_dir: Path, config: CellConf
 
     With ``replace_grasps`` a step whose planned grasp cannot make the insertion with the
     2F-85's real meshes tries the part's other candidate grasps (recorded per step)."""
-    cfg = config or CellConfig()
+    cfg = place_fixture(assembly, plan.base, plan.rotation, config or CellConfig())
     started = time.perf_counter()
     staging = {pid: cfg.staging @ pose for pid, pose in read_staging(obs_dir).items()}
     asm_pose = assembly_pose(assembly, plan.base, plan.rotation, plan.fixture_height, cfg)
@@ -150,7 +150,8 @@ def execution_json(run: Execution, assembly_dir: Path | None) -> dict:
             "assembly": run.plan.assembly, "assembly_dir": str(assembly_dir) if assembly_dir else None,
             "success": run.success, "base_part": run.plan.base,
             "cell": {"mount_xyz": list(cfg.mount_xyz), "mount_yaw": cfg.mount_yaw,
-                     "fixture_xy": list(cfg.fixture_xy), "fixture_height": run.plan.fixture_height,
+                     "fixture_xy": list(cfg.fixture_xy), "fixture_yaw": round(cfg.fixture_yaw, 6),
+                     "fixture_height": run.plan.fixture_height,
                      "staging_origin": list(cfg.staging_origin), "regrasp_xy": list(cfg.regrasp_xy),
                      "assembly_pose": np.round(run.asm_pose, 6).tolist(),
                      "holders": "parts in a step's hold list are held by a clamp or second arm "
