@@ -27,6 +27,8 @@ TOUCH = 0.001
 MAX_JOINT_STEP = 0.35
 #: OMPL's collision-check resolution, as a fraction of the joint space's extent.
 CHECK_RESOLUTION = 0.002
+#: Largest joint change (rad) between two checked states of a straight joint move.
+JOINT_STEP = 0.02
 #: Stride of the coarse pass over a move's samples (:func:`first_collision`).
 COARSE = 8
 
@@ -137,6 +139,24 @@ def plan_transfer(state: CellState, q0: np.ndarray, q1: np.ndarray, width: float
     if state.valid(q0, width, carry, allowed) and _edge_free(state, q0, q1, width, carry, allowed):
         return Transfer(np.array([q0, q1]), time.perf_counter() - started)
     _seed_once(seed)
+    verts, reason = None, f"no collision-free transfer in {timeout:.0f} s"
+    for fine in (False, True):
+        verts = _rrt_connect(state, q0, q1, width, carry, allowed, limits, timeout, fine)
+        # the path's edges checked as a straight move is (every JOINT_STEP): OMPL's resolution is
+        # 2.5 times coarser, and the rehearsal (25 samples a second) found a 1 mm self-contact
+        # between its checks; a path that fails is planned again at the fine resolution
+        if verts is None or all(_edge_free(state, a, b, width, carry, allowed)
+                                for a, b in zip(verts[:-1], verts[1:], strict=True)):
+            break
+        verts, reason = None, "no transfer whose every edge is collision-free at the fine resolution"
+    return Transfer(verts, time.perf_counter() - started, None if verts is not None else reason)
+
+
+def _rrt_connect(state: CellState, q0: np.ndarray, q1: np.ndarray, width: float, carry: Carry | None,
+                 allowed: set[frozenset[str]], limits: robot.ArmLimits, timeout: float,
+                 fine: bool) -> np.ndarray | None:
+    """RRT-Connect's shortcut path (vertices) or None; ``fine``: its motion checks every
+    :data:`JOINT_STEP` rad instead of :data:`CHECK_RESOLUTION` of the space's extent."""
     space = ob.RealVectorStateSpace(6)
     bounds = ob.RealVectorBounds(6)
     for k in range(6):
@@ -146,19 +166,20 @@ def plan_transfer(state: CellState, q0: np.ndarray, q1: np.ndarray, width: float
     setup = og.SimpleSetup(space)
     setup.setStateValidityChecker(
         lambda s: state.valid(np.array([s[i] for i in range(6)]), width, carry, allowed))
-    setup.getSpaceInformation().setStateValidityCheckingResolution(CHECK_RESOLUTION)
+    info = setup.getSpaceInformation()
+    info.setStateValidityCheckingResolution(JOINT_STEP / space.getMaximumExtent() if fine
+                                            else CHECK_RESOLUTION)
     start, goal = space.allocState(), space.allocState()
     for k in range(6):
         start[k], goal[k] = float(q0[k]), float(q1[k])
     setup.setStartAndGoalStates(start, goal)
-    setup.setPlanner(og.RRTConnect(setup.getSpaceInformation()))
+    setup.setPlanner(og.RRTConnect(info))
     solved = setup.solve(timeout)
     if not solved or not setup.haveExactSolutionPath():
-        return Transfer(None, time.perf_counter() - started, f"no collision-free transfer in {timeout:.0f} s")
+        return None
     setup.simplifySolution(1.0)
     path = setup.getSolutionPath()
-    verts = np.array([[path.getState(i)[k] for k in range(6)] for i in range(path.getStateCount())])
-    return Transfer(verts, time.perf_counter() - started)
+    return np.array([[path.getState(i)[k] for k in range(6)] for i in range(path.getStateCount())])
 
 
 _SEEDED: list[int] = []
@@ -174,7 +195,7 @@ def _seed_once(seed: int) -> None:
 
 def _edge_free(state: CellState, q0: np.ndarray, q1: np.ndarray, width: float, carry: Carry | None,
                allowed: set[frozenset[str]]) -> bool:
-    n = max(2, int(np.ceil(np.abs(q1 - q0).max() / 0.02)))
+    n = max(2, int(np.ceil(np.abs(q1 - q0).max() / JOINT_STEP)) + 1)
     return all(state.valid(q0 + (q1 - q0) * f, width, carry, allowed) for f in np.linspace(0, 1, n))
 
 
