@@ -139,9 +139,9 @@ def test_a_cap_screw_staged_on_its_head_is_laid_down_and_stood_on_its_foot():
     staged standing on its head, and the plan's grasp comes from above the head as
     assembled. Turning it over takes a set-down lying, which needs a grasp slanted steeply
     at the standing screw (near its top) and gently at the lying one, its fingertips clear
-    of the table: slanted by 45 deg, the 22 mm wide fingertips reach 8 mm below their
-    contacts, into the table beside a 10 mm screw lying down (before, the graph took such
-    a grasp for free with the gripper open, and the closed fingers hit the table at the lift)."""
+    of the table: slanted by 45 deg (the only tilt before), the 22 mm wide fingertips reach
+    8 mm below their contacts, into the table beside a 10 mm screw lying down, and no chain
+    was found."""
     from zap.bench.suite.build import generate
     from zap.execute.grasps import grasps_from_above
     from zap.perception.staging import stage

@@ -304,8 +304,10 @@ def build_cell(assembly: Assembly, asm_pose: np.ndarray, base: str, config: Cell
     part_ids = [pid for pid in assembly.ids if parts is None or pid in parts]
     spec = mujoco.MjSpec()
     # MuJoCo sizes its arena from the model, too small once many convex pieces touch (a
-    # 10-part toy: 322 contacts, 1330 constraints overflowed 15 MB): a fixed 64 MiB
-    spec.memory = 64 << 20
+    # 10-part toy: 322 contacts, 1330 constraints overflowed 15 MB; the gravity second of
+    # 071_factory's ten parts, 694 contacts, 2812 constraints, whose dense noslip matrix
+    # alone is 63 MB, overflowed 64 MiB): a fixed 256 MiB
+    spec.memory = 256 << 20
     spec.option.timestep = 0.002
     spec.visual.global_.offwidth = 1280
     spec.visual.global_.offheight = 960
