@@ -3,9 +3,10 @@
 For each step the insertion is solved first, because it is the most constrained:
 the TCP poses of the plan's grasp along the verified path (dense, turning for a
 screw) are tracked on one IK branch, starting from each IK solution of the
-pre-insertion pose in turn (nearest to the arm's current joints first), until a
-branch follows the whole path without a collision the motion does not allow. When
-wrist 3 reaches its limit in a screw the gripper lets go, backs off, turns back a
+pre-insertion pose (or of the first path pose the arm reaches) in turn (nearest to
+the arm's current joints first), until a branch follows the whole path without a
+collision the motion does not allow. When wrist 3 reaches its limit in a screw
+the gripper lets go, backs off, turns back a
 full revolution and grasps again at the same place (a wrist regrasp). Then the pick:
 the same grasp at the registered staging pose, checked with the gripper open (no
 finger into the table or the part) along the approach. If the plan's grasp cannot be
@@ -316,7 +317,7 @@ class MotionPlanner:
         q_pre = insertion[0].q[0]
         motions.pick_grasp = motions.pick_grasp or grasp
         q_lifted = segs[-1].q[-1]
-        # 3. transfer with the part to the pre-insertion pose
+        # 3. transfer with the part to the insertion's first pose
         self.poses.pop(part)
         self._apply_poses()
         transfer = self._transfer(q_lifted, q_pre, f"{label} transfer", grasp.closed_width, carry,
