@@ -13,7 +13,7 @@ import trimesh
 from zap.bench.suite import generate
 from zap.execute.cell import CellConfig, assembly_pose, build_cell
 from zap.execute.grasps import grasps_from_above
-from zap.execute.regrasp import stable_poses
+from zap.execute.regrasp import gripper_points, stable_poses
 from zap.execute.steps import MotionPlanner
 from zap.execute.symmetry import descriptions, symmetries
 
@@ -49,8 +49,11 @@ def test_the_demo_axle_lying_with_a_sideways_roll_is_picked_by_the_plan_grasp_fr
     assembly = generate("toy_vehicle", 4, seed=1, name="demo_toy_vehicle")
     axle = assembly.part("1").mesh
     cfg = CellConfig()
+    asm_pose = assembly_pose(assembly, "0", np.eye(3), 0.0, cfg)
+    cell = build_cell(assembly, asm_pose, "0", cfg, parts=["1"])
     lying = next(pose for _, yaw, pose in stable_poses(axle, np.array([0.45, -0.3, 0.0])) if yaw == 0.0)
-    grasp = grasps_from_above(axle, lying)[0]  # the fingertips across the rod, from above
+    # the fingertips across the rod, from above
+    grasp = grasps_from_above(axle, lying, lambda width: gripper_points(cell, width))[0]
     axis = np.asarray(axle.principal_inertia_vectors)[0]
     roll = trimesh.transformations.rotation_matrix(np.radians(75.0), axis, axle.center_mass)
     staged = lying @ roll  # the same rod in the same place, registered with another roll
@@ -61,8 +64,6 @@ def test_the_demo_axle_lying_with_a_sideways_roll_is_picked_by_the_plan_grasp_fr
     assert float((first[:3, :3] @ np.asarray(grasp.approach))[2]) < -0.95
     assert _same_space(axle, first, staged) < 1e-4
 
-    asm_pose = assembly_pose(assembly, "0", np.eye(3), 0.0, cfg)
-    cell = build_cell(assembly, asm_pose, "0", cfg, parts=["1"])
     planner = MotionPlanner(cell, cfg, asm_pose, {"1": axle}, set(), {"1": staged})
     picked = planner._pick("1", grasp, "step 1 pick")
     assert not isinstance(picked, str), picked
