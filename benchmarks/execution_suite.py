@@ -66,7 +66,7 @@ def rehearsal_cause(report: dict) -> str:
 def one_case(assembly_dir: Path, work: Path, obs_cache: Path) -> dict:
     """Plan, execute and rehearse one assembly (in this process); the log line."""
     from zap.assembly import load_assembly
-    from zap.bench.cases import observe_config
+    from zap.bench.cases import obs_folder, observe_config
     from zap.errors import ZapError
     from zap.execute import CellConfig, execute, read_plan, write_execution
     from zap.execute.rehearse import rehearse_dir
@@ -78,7 +78,7 @@ def one_case(assembly_dir: Path, work: Path, obs_cache: Path) -> dict:
     assembly = load_assembly(assembly_dir)
     row: dict = {"name": assembly.name, "n_parts": len(assembly), "planned": False,
                  "executed": False, "clean": False, "steps": []}
-    obs_dir = obs_cache / f"{assembly.name}-{assembly.mesh_digest()[:12]}-d435"
+    obs_dir = obs_folder(obs_cache, assembly, clean_depth=False)
     try:
         out = plan_assembly(assembly, work / "plan", method="ida", vlm="heuristic",
                             budget=PlanBudget(verifier_calls=400), seed=0, obs_dir=obs_dir, gif=False,

@@ -7,7 +7,8 @@ rotation and translation errors) per family and size.
     .venv/bin/python benchmarks/perception.py --real-parts [--clean]   # per part, the real assets
     .venv/bin/python benchmarks/perception.py --whole-suite LOG.jsonl [--clean] [--stride 3]
     .venv/bin/python benchmarks/perception.py --folders DIR,DIR,...   # built assemblies, noise on/off
-    .venv/bin/python benchmarks/perception.py --cached-suite SUITE [--obs-cache .zap-cache/obs]
+    .venv/bin/python benchmarks/perception.py --observe-suite SUITE --obs-cache DIR [--clean] [--per-tier N]
+    .venv/bin/python benchmarks/perception.py --cached-suite SUITE [--obs-cache .zap-cache/obs] [--clean]
 
 Observations are rendered with the D435-like noise model (``DepthNoise()``, 8 frames per camera,
 filtered) unless ``--clean``.
@@ -531,20 +532,65 @@ def section_real_parts(noise: bool) -> None:
     console.print(table)
 
 
-def section_cached_suite(suite: Path, cache: Path) -> None:
-    """Identity and pose on a built suite from the observations a benchmark run cached
-    (``zap bench run`` observes each assembly once, D435-like noise on, into
-    ``.zap-cache/obs``): every scene whose folder is stamped with this code's
-    ``OBSERVE_VERSION``; per tier and family. Times are not cached (see ``--whole-suite``)."""
+def suite_entries(suite: Path, per_tier: int | None) -> list[dict]:
+    """The suite's scenes (``suite.json``), or ``per_tier`` of each tier spread evenly over it
+    (the tiers list their scenes from small to large, so a spread sample keeps the sizes)."""
     import json
 
+    meta = json.loads((suite / "suite.json").read_text())["assemblies"]
+    if per_tier is None:
+        return meta
+    chosen = []
+    for tier in dict.fromkeys(e["tier"] for e in meta):
+        entries = [e for e in meta if e["tier"] == tier]
+        picks = sorted({int(round(k)) for k in np.linspace(0, len(entries) - 1, min(per_tier, len(entries)))})
+        chosen += [entries[k] for k in picks]
+    return chosen
+
+
+def section_observe_suite(suite: Path, cache: Path, clean: bool, per_tier: int | None) -> None:
+    """Observe a built suite's scenes into ``cache`` as the benchmark does (one folder per
+    assembly and depth model, :func:`zap.bench.cases.obs_folder`); folders already observed by
+    this code are kept, so an interrupted run resumes. Each folder records its stage times."""
+    import json
+
+    from zap.bench.cases import obs_folder, observe_config
+    from zap.pipeline.flow import observations
+
+    entries = suite_entries(suite, per_tier)
+    for k, entry in enumerate(entries):
+        assembly = load_assembly(suite / entry["path"])
+        folder = obs_folder(cache, assembly, clean)
+        start = time.perf_counter()
+        try:
+            observations(assembly, folder, config=observe_config(clean))
+        except ZapError as exc:
+            console.print(f"[{k + 1}/{len(entries)}] {entry['name']}: not observed: {exc}")
+            continue
+        seg = json.loads((folder / "observations.json").read_text())["segmentation"]
+        timing = seg.get("timing", {}).get("wall_s", {})
+        console.print(f"[{k + 1}/{len(entries)}] {entry['name']} ({entry['tier']}, {entry['family']}, "
+                      f"{seg['parts']} parts): identity {seg['association']['identity_accuracy']:.3f}, "
+                      f"observe {timing.get('total', float('nan')):.1f} s recorded, "
+                      f"{time.perf_counter() - start:.1f} s here")
+
+
+def section_cached_suite(suite: Path, cache: Path, clean: bool, per_tier: int | None) -> None:
+    """Identity, pose and time per scene on a built suite from cached observations (``zap bench
+    run`` or ``--observe-suite`` observe each assembly once, into ``.zap-cache/obs`` by
+    default): every scene whose folder is stamped with this code's ``OBSERVE_VERSION``; per
+    tier and family. Times come from the folders' ``segmentation.timing`` (folders observed
+    before it was recorded count for identity and pose only)."""
+    import json
+
+    from zap.bench.cases import obs_folder
     from zap.perception import OBSERVE_VERSION
 
-    meta = json.loads((suite / "suite.json").read_text())["assemblies"]
+    meta = suite_entries(suite, per_tier)
     rows, stale = [], []
     for entry in meta:
         assembly = load_assembly(suite / entry["path"])
-        folder = cache / f"{assembly.name}-{assembly.mesh_digest()[:12]}-d435"
+        folder = obs_folder(cache, assembly, clean)
         stamp = folder / "mesh_digest.txt"
         if not stamp.exists() or f"observe-v{OBSERVE_VERSION}" not in stamp.read_text():
             stale.append(entry["name"])
@@ -552,18 +598,27 @@ def section_cached_suite(suite: Path, cache: Path) -> None:
         seg = json.loads((folder / "observations.json").read_text())["segmentation"]
         assoc = seg["association"]
         instances = [i for i in assoc["instances"] if i.get("truth") is not None]
+        timing = seg.get("timing")
         rows.append({"tier": entry["tier"], "family": entry["family"], "parts": seg["parts"],
                      "correct": sum(bool(i["correct_id"]) for i in instances),
                      "add_s_rel": [i["add_s_rel"] for i in instances if i["correct_id"]],
                      "pose_ok": sum(bool(i.get("pose_correct")) for i in instances),
                      "failed": bool(assoc["errors"] or seg["merged"] or seg["split"] or seg["missed"]),
+                     "wall": timing["wall_s"] if timing else None,
+                     "cpu": timing["cpu_s"] if timing else None,
                      **{k: len(assoc[k]) for k in ("unmatched", "unseen_parts", "wrong_id", "ambiguous")},
                      **{k: seg[k] for k in ("missed", "merged", "split")}})
+    state = "off" if clean else "on"
     table = Table(title=f"{suite.name}: {len(rows)} of {len(meta)} scenes observed by this code "
-                        f"(noise on), from {cache}")
+                        f"(noise {state}), from {cache}")
     for col in ("tier / family", "scenes", "parts", "identity acc", "ADD-S/d median", "ADD-S/d p90",
                 "pose recall", "missed", "merged", "split", "wrong id", "unmatched", "failed scenes"):
         table.add_column(col, justify="right")
+
+    def spread(values: list[float]) -> tuple[str, str]:
+        if not values:
+            return "-", "-"
+        return f"{np.median(values):.1f}", f"{np.percentile(values, 90):.1f}"
 
     def add(label: str, sel: list[dict]) -> None:
         parts = sum(r["parts"] for r in sel)
@@ -577,12 +632,25 @@ def section_cached_suite(suite: Path, cache: Path) -> None:
                                                              "unmatched")),
                       str(sum(r["failed"] for r in sel)))
 
-    for tier in ("simple", "medium", "hard"):
+    tiers = ("simple", "medium", "hard")
+    for tier in tiers:
         add(tier, [r for r in rows if r["tier"] == tier])
     for family in sorted({r["family"] for r in rows}):
         add(f"  {family}", [r for r in rows if r["family"] == family])
     add("all", rows)
     console.print(table)
+    timed = [r for r in rows if r["wall"] is not None]
+    if timed:
+        stages = list(dict.fromkeys(k for r in timed for k in r["wall"] if k != "total"))
+        times = Table(title=f"seconds per scene (noise {state}), median / p90; stages: wall seconds")
+        for col in ("tier", "timed scenes", "parts median", "observe wall s", "observe CPU s", *stages):
+            times.add_column(col, justify="right")
+        for label, sel in [*((t, [r for r in timed if r["tier"] == t]) for t in tiers), ("all", timed)]:
+            if sel:
+                cells = [" / ".join(spread([r[clock]["total"] for r in sel])) for clock in ("wall", "cpu")]
+                cells += [" / ".join(spread([r["wall"].get(st, 0.0) for r in sel])) for st in stages]
+                times.add_row(label, str(len(sel)), f"{np.median([r['parts'] for r in sel]):.0f}", *cells)
+        console.print(times)
     if stale:
         console.print(f"not observed by this code yet ({len(stale)}): {', '.join(stale)}")
 
@@ -598,7 +666,8 @@ def main() -> None:
     parser.add_argument("--max-parts", type=int, default=30,
                         help="survey: leave out the sizes above this (a subset when time is short)")
     parser.add_argument("--clean", action="store_true",
-                        help="survey / real parts: clean depth instead of the D435-like noise")
+                        help="survey / real parts / observed and cached suite: clean depth instead "
+                             "of the D435-like noise")
     parser.add_argument("--real-parts", action="store_true",
                         help="only the per-part registration table of the real assemblies")
     parser.add_argument("--whole-suite", default=None, metavar="LOG",
@@ -617,10 +686,19 @@ def main() -> None:
     parser.add_argument("--cached-suite", default=None, metavar="SUITE",
                         help="identity and pose of a built suite from a benchmark run's cached "
                              "observations (--obs-cache)")
-    parser.add_argument("--obs-cache", default=".zap-cache/obs", help="cached suite: the obs cache")
+    parser.add_argument("--observe-suite", default=None, metavar="SUITE",
+                        help="observe a built suite's scenes into --obs-cache (resumes); "
+                             "--clean for noise off")
+    parser.add_argument("--obs-cache", default=".zap-cache/obs",
+                        help="cached / observed suite: the obs cache")
+    parser.add_argument("--per-tier", type=int, default=None,
+                        help="cached / observed suite: only this many scenes per tier, spread evenly")
     args = parser.parse_args()
+    if args.observe_suite:
+        section_observe_suite(Path(args.observe_suite), Path(args.obs_cache), args.clean, args.per_tier)
+        return
     if args.cached_suite:
-        section_cached_suite(Path(args.cached_suite), Path(args.obs_cache))
+        section_cached_suite(Path(args.cached_suite), Path(args.obs_cache), args.clean, args.per_tier)
         return
     if args.whole_suite and args.markdown:
         suite_markdown(Path(args.whole_suite))

@@ -75,6 +75,14 @@ def test_output_files_follow_the_contract(chair_out):
     twin = json.loads((out / "twin.json").read_text())
     assert set(twin["parts"]) == set(assembly.ids)
     assert (out / "contact_sheet.png").exists()
+    # the stage times a benchmark reads back per scene (clean depth: no frames to filter)
+    timing = doc["segmentation"]["timing"]
+    assert doc["segmentation"]["depth_frames"] == 1
+    stages = ["stage", "render", "segment", "register", "score", "crop"]
+    for clock in ("wall_s", "cpu_s"):
+        assert list(timing[clock]) == [*stages, "total"]
+        assert all(timing[clock][k] >= 0 for k in stages)
+        assert np.isclose(timing[clock]["total"], sum(timing[clock][k] for k in stages), atol=0.01)
 
 
 def test_observations_leak_nothing_from_assembly_json(chair_out):

@@ -206,6 +206,8 @@ def test_cli_observes_a_capture_folder_with_depth_frames(tmp_path, capsys):
     reg = read_registration(out)
     assert sorted(e.part for e in reg.instances) == sorted(assembly.ids)
     assert (out / "views" / "calibration.json").exists()
+    timing = json.loads((out / "observations.json").read_text())["segmentation"]["timing"]
+    assert list(timing["wall_s"]) == list(timing["cpu_s"]) == ["segment", "register", "crop", "total"]
     (folder / "calibration.json").write_text("{}")
     assert main(["observe", str(twin_dir), "--capture", str(folder), "--out", str(out)]) == 2
     assert "calibration.json" in capsys.readouterr().err

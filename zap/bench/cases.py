@@ -12,7 +12,7 @@ import os
 from pathlib import Path
 from typing import Any
 
-from zap.assembly import load_assembly
+from zap.assembly import Assembly, load_assembly
 from zap.bench.geometry import geometry_for
 from zap.bench.runner import Case
 from zap.perception import DepthNoise, ObserveConfig, RenderConfig
@@ -34,6 +34,12 @@ def observe_config(clean_depth: bool) -> ObserveConfig:
     return ObserveConfig(render=RenderConfig(noise=None if clean_depth else DepthNoise()))
 
 
+def obs_folder(cache_root: Path, assembly: Assembly, clean_depth: bool) -> Path:
+    """An assembly's folder in an observation cache: keyed by its meshes' content and by the
+    depth model, so noise-on and noise-off observations of one assembly never share a folder."""
+    return cache_root / f"{assembly.name}-{assembly.mesh_digest()[:12]}{'-clean' if clean_depth else '-d435'}"
+
+
 def run_case(case: Case) -> dict[str, Any]:
     """Plan one assembly with one method; return the row (never writes outside the cache)."""
     options = dict(case.options)
@@ -44,7 +50,7 @@ def run_case(case: Case) -> dict[str, Any]:
     cache_root = Path(options.get("obs_cache_dir") or os.environ.get("ZAP_OBS_CACHE")
                       or DEFAULT_OBS_CACHE)
     clean = bool(options.get("clean_depth", False))
-    obs_dir = cache_root / f"{assembly.name}-{assembly.mesh_digest()[:12]}{'-clean' if clean else '-d435'}"
+    obs_dir = obs_folder(cache_root, assembly, clean)
     budget = PlanBudget(verifier_calls=case.budget,
                         proposer_calls=options.get("proposer_calls"),
                         wall_time_s=options.get("wall_time_s"))

@@ -11,6 +11,7 @@ used only to score segmentation and registration.
 from __future__ import annotations
 
 import json
+import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
@@ -73,6 +74,30 @@ def steps(enabled: bool, total: int) -> Iterator:
         yield step
 
 
+class StageClock:
+    """Wall and CPU seconds per stage of one observation, written into ``observations.json``
+    (``segmentation.timing``) so a benchmark can report time per scene from cached folders.
+
+    CPU seconds are kept beside wall seconds because the machines that observe are shared:
+    wall time grows with the load, CPU time much less."""
+
+    def __init__(self) -> None:
+        self.wall: dict[str, float] = {}
+        self.cpu: dict[str, float] = {}
+        self._mark = (time.perf_counter(), time.process_time())
+
+    def lap(self, stage: str) -> None:
+        """Charge the time since the last lap to ``stage``."""
+        now = (time.perf_counter(), time.process_time())
+        self.wall[stage] = round(self.wall.get(stage, 0.0) + now[0] - self._mark[0], 3)
+        self.cpu[stage] = round(self.cpu.get(stage, 0.0) + now[1] - self._mark[1], 3)
+        self._mark = now
+
+    def record(self) -> dict:
+        return {"wall_s": {**self.wall, "total": round(sum(self.wall.values()), 3)},
+                "cpu_s": {**self.cpu, "total": round(sum(self.cpu.values()), 3)}}
+
+
 def instance_ids(reg: Registration) -> list[str]:
     """The id each instance goes by in the observations: its twin part, else ``unmatched-<k>``."""
     return [m.part if m.part is not None else f"unmatched-{m.instance}" for m in reg.matches]
@@ -90,12 +115,15 @@ def identify(assembly: Assembly, seg: Segmentation, rig: CameraRig, depth: dict[
 
 
 def write_outputs(out_dir: Path, capture: Capture, seg: Segmentation, ids: list[str],
-                  segmentation: dict, config: ObserveConfig) -> ObservationSet:
-    """Everything both paths write: views, labels, parts, observations, contact sheet."""
+                  segmentation: dict, config: ObserveConfig, clock: StageClock) -> ObservationSet:
+    """Everything both paths write: views, labels, parts, observations, contact sheet.
+    The clock's record goes in before the writing, which it therefore leaves out."""
+    parts = part_observations(capture, seg, ids, config.crop_pad, config.points_voxel)
+    clock.lap("crop")
+    segmentation = {**segmentation, "timing": clock.record()}
     capture.save(out_dir / "views")
     for view, labels in seg.labels.items():
         write_labels(out_dir / "views" / view / "labels.png", labels)
-    parts = part_observations(capture, seg, ids, config.crop_pad, config.points_voxel)
     obs = ObservationSet(capture.name, capture.goal, capture.rig.views, capture.rig, parts,
                          seg.plane, segmentation)
     obs.save(out_dir)
@@ -132,24 +160,30 @@ def observe(assembly: Assembly, out_dir: str | Path, config: ObserveConfig | Non
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     with steps(progress, 5) as step:
+        clock = StageClock()
         step("staging parts")
         staged = stage(assembly, cfg.staging)
         rig = default_rig(staged.bounds, cfg.rig)
+        clock.lap("stage")
         step("rendering three views")
         noise = cfg.render.noise
         renderer = SceneRenderer([p.mesh for p in staged.parts], replace(cfg.render, noise=None))
         rendered = renderer.render_rig(rig)
         depth = {v: r.depth for v, r in rendered.items()}
+        clock.lap("render")
         if noise is not None:
             depth = {v: filter_depth(noisy_frames(r.depth, noise, i, cfg.frames, rig[v].depth_scale),
                                      cfg.depth_filter)
                      for i, (v, r) in enumerate(rendered.items())}
+            clock.lap("depth_filter")
         capture = Capture(assembly.name, assembly.goal, rig, {v: r.rgb for v, r in rendered.items()},
                           depth)
         step("segmenting")
         seg = segment(rig, capture.depth, cfg.segment)
+        clock.lap("segment")
         step("registering")
         reg = identify(assembly, seg, rig, capture.depth, cfg)
+        clock.lap("register")
         gt = {v: r.gt for v, r in rendered.items()}
         part_ids = [p.id for p in staged.parts]
         metrics = segmentation_metrics(seg.labels, gt, len(part_ids), len(seg.clusters))
@@ -159,13 +193,14 @@ def observe(assembly: Assembly, out_dir: str | Path, config: ObserveConfig | Non
         segmentation = {"ground_truth": True, **metrics, "association": report,
                         "voxel_m": seg.voxel, "height_threshold_m": seg.height_threshold,
                         "depth_frames": cfg.frames if noise is not None else 1}
+        clock.lap("score")
         step("writing")
+        obs = write_outputs(out, capture, seg, instance_ids(reg), segmentation, cfg, clock)
         for view, r in rendered.items():
-            (out / "views" / view).mkdir(parents=True, exist_ok=True)
             write_labels(out / "views" / view / "gt_instances.png", r.gt)
         (out / "twin.json").write_text(json.dumps(twin_record(assembly, staged), indent=1))
         write_registration(out, reg)
-        return write_outputs(out, capture, seg, instance_ids(reg), segmentation, cfg)
+        return obs
 
 
 def observe_capture(capture: Capture, out_dir: str | Path, config: ObserveConfig | None = None,
@@ -179,8 +214,10 @@ def observe_capture(capture: Capture, out_dir: str | Path, config: ObserveConfig
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     with steps(progress, 3) as step:
+        clock = StageClock()
         step("segmenting")
         seg = segment(capture.rig, capture.depth, cfg.segment)
+        clock.lap("segment")
         segmentation = {"ground_truth": False, "clusters": len(seg.clusters), "voxel_m": seg.voxel,
                         "height_threshold_m": seg.height_threshold}
         step("registering")
@@ -194,5 +231,6 @@ def observe_capture(capture: Capture, out_dir: str | Path, config: ObserveConfig
                                             "unobserved": reg.unobserved,
                                             "ambiguous": [m.part for m in reg.matches
                                                           if m.status == "ambiguous"]}
+        clock.lap("register")
         step("writing")
-        return write_outputs(out, capture, seg, ids, segmentation, cfg)
+        return write_outputs(out, capture, seg, ids, segmentation, cfg, clock)
