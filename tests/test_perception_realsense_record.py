@@ -10,13 +10,12 @@ then observed with ``zap observe TWIN --capture`` as a real capture would be.
 from __future__ import annotations
 
 import json
-import sys
-from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
+from tests.test_perception_registration import kit
 from zap.errors import ZapError
 from zap.perception import (
     VIEWS,
@@ -34,9 +33,6 @@ from zap.perception.capture_poses import read_extrinsics, read_poses, recording_
 from zap.perception.realsense_record import main, planned_extrinsics, record
 from zap.perception.render import noisy_frames
 from zap.perception.synthetic import primitive_assembly
-
-sys.path.insert(0, str(Path(__file__).parent))
-from test_perception_registration import kit  # noqa: E402
 
 LARGE = np.array([[-1.95, -0.95, 0.0], [1.95, 0.95, 0.02]])  # suite slot 135's bookcase layout
 
