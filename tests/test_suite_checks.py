@@ -58,11 +58,14 @@ def test_open_mesh_is_rejected(plates):
 
 @pytest.mark.slow
 def test_trapped_ring_is_unsolvable(tmp_path):
-    """A ring between the two end discs of a dumbbell can never be put there."""
+    """A ring between the two end discs of a dumbbell can never be put there.
+
+    12-sided: the verifier's screw search on the ring's zero-clearance bore takes 1.5 s
+    with 12 sides and 40 s with the suite's 24 (both find it unsolvable)."""
     d = Design("test", "other", "put the ring on the dumbbell")
-    bar = (cylinder(5.0, (0, 0, 0), 60.0) + cylinder(20.0, (0, 0, -8.0), 8.0)
-           + cylinder(20.0, (0, 0, 60.0), 8.0))
-    ring = cylinder(12.0, (0, 0, 20.0), 10.0) - cylinder(5.0, (0, 0, 20.0), 10.0)
+    bar = (cylinder(5.0, (0, 0, 0), 60.0, segments=12) + cylinder(20.0, (0, 0, -8.0), 8.0, segments=12)
+           + cylinder(20.0, (0, 0, 60.0), 8.0, segments=12))
+    ring = cylinder(12.0, (0, 0, 20.0), 10.0, segments=12) - cylinder(5.0, (0, 0, 20.0), 10.0, segments=12)
     d.mate(d.add(bar, "dumbbell", "base"), d.add(ring, "ring", "ring"))
     result = check_assembly(d.finish("trapped", 0), None, 0, cache_dir=str(tmp_path))
     assert geometry_problems(d.finish("trapped", 0)) == []
