@@ -28,11 +28,12 @@ MAX_JOINT_STEP = 0.35
 #: OMPL's collision-check resolution while it searches, as a fraction of the joint space's
 #: extent (about 0.06 rad per check: coarse, so that RRT-Connect stays fast).
 CHECK_RESOLUTION = 0.002
-#: Largest joint change (rad) between two checked states of a joint move once it is
-#: planned, here and in the rehearsal alike. At the UR5e's reach 0.005 rad at the shoulder
-#: moves the tool about 4 mm; OMPL's search step moves it about 5 cm, through which a long
-#: carried part can sweep into the product just before the pre-insertion pose.
-JOINT_STEP = 0.005
+#: Largest joint change (rad) between two checked states of a move once it is planned,
+#: here and in the rehearsal alike. At the UR5e's reach 0.01 rad at the shoulder moves the
+#: tool about 8 mm (0.005 rad doubled the motion planning of a regrasp-heavy kit); OMPL's
+#: search step moves it about 5 cm, through which a long carried part can sweep into the
+#: product just before the pre-insertion pose.
+JOINT_STEP = 0.01
 #: Stride of the coarse pass over a move's samples (:func:`first_collision`).
 COARSE = 8
 

@@ -173,14 +173,17 @@ class RegraspGraph:
         self.tests = {"table": 0, "cell": 0}
 
     def free(self, node: int, grasp: Grasp) -> bool:
-        """Can the open gripper stand at ``grasp`` on the part at node ``node``, in one of the
-        descriptions of its pose that the part's symmetries allow? Cached, with that description."""
+        """Can the open gripper stand at ``grasp`` on the part at node ``node``, in the first
+        description of its pose that the part's symmetries allow (the grasp most from above
+        first) whose gripper clears the table? Cached, with that description. Only that one
+        goes to the cell's check (IK and collisions, the costly part): the others put the
+        gripper at the same part from further to the side."""
         key = (node, grasp)
         if key not in self._free:
             pose = next((p for p in descriptions(self.mesh, self.nodes[node], grasp)
-                         if not self._into_table(p, grasp) and not self._cell_blocked(p, grasp)), None)
-            self._free[key] = pose is not None
-            if pose is not None:
+                         if not self._into_table(p, grasp)), None)
+            self._free[key] = pose is not None and not self._cell_blocked(pose, grasp)
+            if self._free[key]:
                 self._described[key] = pose
         return self._free[key]
 
