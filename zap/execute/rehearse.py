@@ -124,17 +124,19 @@ class Replay:
                 out.append(((a, b), c))
         return out
 
-    def _check(self, seg: dict, carried: str | None, check: StepCheck) -> None:
-        """Contacts as the motion planner judged them (no margin), then the clearance with the
-        robot's geoms given a margin. Two passes, because MuJoCo computes a penetration with
-        a margin on the shapes inflated by it: with 5 cm, a pad resting 0.5 mm on a placed
-        part read as 4.9 mm into it (suite 113_toy)."""
+    def _check(self, seg: dict, carried: str | None, check: StepCheck, clearance: bool = True) -> None:
+        """Contacts as the motion planner judged them (no margin), then (``clearance``) the
+        clearance with the robot's geoms given a margin. Two passes, because MuJoCo computes a
+        penetration with a margin on the shapes inflated by it: with 5 cm, a pad resting 0.5 mm
+        on a placed part read as 4.9 mm into it (suite 113_toy)."""
         allowed = {frozenset(p) for p in seg["allowed_contacts"]}
         for (a, b), c in self._contacts(carried, 0.0, allowed):
             if c.dist < -TOUCH and not any(self.cell.outside_mesh(int(g), np.asarray(c.pos), TOUCH)
                                            for g in (c.geom1, c.geom2)):
                 name = " / ".join(sorted((a, b)))
                 check.unexpected[name] = max(check.unexpected.get(name, 0.0), float(-c.dist))
+        if not clearance:
+            return
         for (a, b), c in self._contacts(carried, CLEARANCE_RANGE, allowed):
             if {a, b} & {"robot", "gripper"} and not {a, b} <= {"robot", "gripper"}:
                 # clearance to the world; the arm's own links sit closer to each other by design
@@ -153,14 +155,16 @@ class Replay:
         by_joint = [np.linspace(times[k], times[k + 1],
                                 max(2, int(np.ceil(np.abs(qs[k + 1] - qs[k]).max() / JOINT_STEP)) + 1))
                     for k in range(len(times) - 1)]
-        grid = np.unique(np.concatenate([times, np.arange(times[0], end, 1.0 / RATE), [end], *by_joint]))
-        for t in grid:
+        timed = np.concatenate([times, np.arange(times[0], end, 1.0 / RATE), [end]])
+        grid = np.unique(np.concatenate([timed, *by_joint]))
+        on_clock = np.isin(grid, timed)  # the clearance is measured on the clock's samples only
+        for t, clocked in zip(grid, on_clock, strict=True):
             q = np.array([np.interp(t, times, qs[:, j]) for j in range(6)]) if len(times) > 1 else qs[0]
             self.cell.set_arm(q)
             if carried:
                 mujoco.mj_kinematics(self.cell.model, self.cell.data)
                 self.cell.set_part(carried, self.cell.site_pose("grip/tcp") @ part_in_tcp)
-            self._check(seg, carried, check)
+            self._check(seg, carried, check, clearance=bool(clocked))
             if t >= t_film[0]:
                 self._frame()
                 t_film[0] += self.ex.get("film_step", 1.0 / RATE) * self.ex.get("film_speed", 1.0)
