@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from zap.assembly.load import read_json
 from zap.errors import ZapError
 from zap.perception.camera import VIEWS, Camera, CameraRig, base_view
 from zap.perception.depth_filter import DepthFilterConfig, filter_depth
@@ -61,17 +62,6 @@ def is_capture(folder: Path) -> bool:
     """True when ``folder`` looks like a capture (a calibration file, or a camera.json per view)."""
     return (folder / CALIBRATION).exists() or all((folder / view / "camera.json").exists()
                                                   for view in VIEWS)
-
-
-def read_json(path: Path) -> dict:
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise ZapError(f"not valid JSON ({exc.__class__.__name__})", path=path,
-                       fix="fix the syntax") from None
-    if not isinstance(data, dict):
-        raise ZapError("must hold a JSON object", path=path, fix="write {\"width\": ..., \"K\": ...}")
-    return data
 
 
 def read_cameras(root: Path) -> dict[str, Camera]:

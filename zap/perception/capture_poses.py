@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from zap.assembly.load import read_json
 from zap.errors import ZapError
 from zap.perception.camera import VIEWS, CameraRig, RigConfig, base_view, default_rig
 
@@ -61,7 +62,7 @@ def check_views(names: list[str], path: Path) -> None:
 
 def read_poses(path: Path) -> dict[str, np.ndarray]:
     """The planned ``world_to_camera`` per pose name, in the file's order."""
-    doc = read_object(path)
+    doc = read_json(path)
     poses = doc.get("poses")
     if doc.get("format") != POSES_FORMAT or not isinstance(poses, dict):
         raise ZapError(f"format is {doc.get('format')!r}, expected {POSES_FORMAT!r} with \"poses\"",
@@ -73,22 +74,9 @@ def read_poses(path: Path) -> dict[str, np.ndarray]:
 
 def read_extrinsics(path: Path) -> dict[str, np.ndarray]:
     """Measured ``world_to_camera`` per pose name: ``{"front": 4x4, "front-2": 4x4, ...}``."""
-    doc = read_object(path)
+    doc = read_json(path)
     check_views(list(doc), path)
     return {name: rigid(matrix, name, path) for name, matrix in doc.items()}
-
-
-def read_object(path: Path) -> dict:
-    try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ZapError("no such file", path=path, fix="give the path of the JSON file") from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise ZapError(f"not valid JSON ({exc.__class__.__name__})", path=path,
-                       fix="fix the syntax") from None
-    if not isinstance(doc, dict):
-        raise ZapError("must hold a JSON object", path=path, fix="write {\"front\": [[...]], ...}")
-    return doc
 
 
 def rigid(matrix: object, name: str, path: Path) -> np.ndarray:
